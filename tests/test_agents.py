@@ -2,6 +2,7 @@
 
 import os
 
+import numpy as np
 import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -39,3 +40,51 @@ def test_agent_finds_object_in_easy_house(agent, easy_episode, tmp_path):
                       max_steps=500)
     assert res["success"] == 1.0, {k: res[k] for k in ("steps", "path_length", "called_stop")}
     assert 0 < res["spl"] <= 1
+
+
+class _TableScorer:
+    """Sums from a fixed [Y, X] table; records the candidates of every call."""
+
+    def __init__(self, table):
+        self.table, self.calls = table, []
+
+    def sums(self, grid, cand):
+        self.calls.append(np.asarray(cand).copy())
+        v = self.table[cand[:, 0], cand[:, 1]].astype(np.float64)
+        return v, np.zeros_like(v)
+
+
+def _lazy_setup(tmp_path, stale, fresh):
+    from polo.types import GridSpec2D, ScoringGrid
+
+    cfg = compose_config(["agent=polo_r", "agent.lambda_=0"], tmp_path)
+    ag = instantiate(cfg.agent)
+    g = GridSpec2D(origin_x=0.0, origin_y=0.0, resolution=0.1, ny=10, nx=10)
+    grid = ScoringGrid(state=np.zeros((3, 10, 10), np.int8),
+                       prob=np.zeros((3, 10, 10), np.float32), grid=g)
+    iy, ix = np.mgrid[:10, :10]
+    wx, wy = g.cell_to_world(iy.ravel(), ix.ravel())
+    ag._scored = (0, wx, wy, stale.ravel().astype(float), np.zeros(100))
+    ag.scorer = _TableScorer(fresh)
+    return ag, grid, np.ones((10, 10), bool), np.zeros((10, 10))
+
+
+def test_lazy_rescore_matches_full_argmax_when_stale_scores_bound_fresh(tmp_path):
+    rng = np.random.default_rng(0)
+    stale = rng.uniform(1, 2, (10, 10))
+    fresh = stale * rng.uniform(0.5, 1.0, (10, 10))  # exploring only lowered every score
+    ag, grid, ok, cost = _lazy_setup(tmp_path, stale, fresh)
+    goal = ag._lazy_goal(grid, ok, cost)
+    assert goal is not None
+    gy, gx = grid.grid.world_to_cell(*goal)
+    assert fresh[gy, gx] == fresh.max()  # the true argmax ...
+    n_scored = sum(len(c) for c in ag.scorer.calls)
+    assert n_scored < 100 and all(len(c) <= ag.lazy_rescore for c in ag.scorer.calls)  # ... lazily
+
+
+def test_lazy_rescore_falls_back_to_a_full_scoring_when_the_test_fails(tmp_path):
+    stale = np.linspace(2, 1, 100).reshape(10, 10)
+    fresh = np.full((10, 10), 0.01)  # every candidate lost its value: the bound never closes
+    ag, grid, ok, cost = _lazy_setup(tmp_path, stale, fresh)
+    assert ag._lazy_goal(grid, ok, cost) is None
+    assert sum(len(c) for c in ag.scorer.calls) <= max(ag.lazy_rescore, 25) + ag.lazy_rescore

@@ -4,7 +4,9 @@ Coverage, Max Object Probability) and frontier-based exploration (FBE).
 Shared behaviour (DESIGN section 6):
   * explore: every ``replan_every`` steps, or when the goal is reached or becomes unreachable,
     pick a new goal cell (argmax of the scorer over reachable candidate cells, or the nearest
-    frontier cluster for FBE) and follow the geodesic field toward it;
+    frontier cluster for FBE) and follow the geodesic field toward it; with ``lazy_rescore``
+    a goal reached between full scorings is replaced lazily (the best cached candidates of the
+    last full scoring, re-scored on the current map);
   * approach: once the probability map holds a goal voxel with p >= ``p_stop``, navigate to
     within ``stop_distance`` of it and STOP.
 """
@@ -19,6 +21,7 @@ from scipy import ndimage
 from polo.errors import check_range
 from polo.planning.follower import BumpMemory, choose_action, sample_field
 from polo.planning.planner import GeodesicPlanner, PlanningMap, descend_path
+from polo.scoring.polo import distance_decay
 from polo.types import Action, AgentInfo, CameraSpec, MapView, Percept, Pose, Task
 
 
@@ -261,11 +264,13 @@ class ScorerAgent(MapAgent):
     that many uniformly."""
 
     def __init__(self, *, scorer, beta: float = 5.0, grid_size: int = 192,
-                 min_goal_distance: float = 0.5, switch_margin: float = 0.2, **kwargs):
+                 min_goal_distance: float = 0.5, switch_margin: float = 0.2,
+                 lazy_rescore: int = 0, **kwargs):
         super().__init__(**kwargs)
         check_range("agent.beta", beta, 0)
         check_range("agent.grid_size", grid_size, 8)
         check_range("agent.switch_margin", switch_margin, 0)
+        check_range("agent.lazy_rescore", lazy_rescore, 0)
         self.scorer = scorer
         self.beta = beta
         self.grid_size = grid_size
@@ -273,6 +278,63 @@ class ScorerAgent(MapAgent):
         # hysteresis: the current goal (always re-scored) is kept unless a new candidate beats it
         # by this fraction; without it sampled candidates (POLo-R) make goals flip back and forth
         self.switch_margin = switch_margin
+        # lazy greedy between full scorings: a goal reached (or abandoned) less than
+        # replan_every steps after the last full scoring re-scores only this many of its best
+        # candidates -- their stale sums re-weighted by the current path costs -- on the current
+        # map (0 = every selection is a full scoring)
+        self.lazy_rescore = int(lazy_rescore)
+
+    def reset(self, task: Task, camera: CameraSpec) -> None:
+        super().reset(task, camera)
+        self._scored = None  # last full scoring: (t, world x, world y, explore, exploit)
+
+    def _combine(self, explore, exploit, path_cost):
+        """eq. 3 from the two sums: (explore + beta exploit) * exp(-lambda d_z) (every scorer's
+        ``score``; the one-sum baselines return zeros as the second sum)."""
+        e = np.asarray(explore, np.float64)
+        return (e + float(self.beta) * np.asarray(exploit, np.float64)) * distance_decay(
+            path_cost, self.lambda_, len(e))
+
+    def _lazy_goal(self, grid, ok, cost):
+        """The goal from the still-valid candidates of the last full scoring, re-scored on the
+        current map ``lazy_rescore`` at a time, best stale score first; None (a full scoring
+        follows) when none is valid or the test below fails within its budget."""
+        _, wx, wy, e_old, x_old = self._scored
+        g = grid.grid
+        cy, cx = g.world_to_cell(wx, wy)
+        cy, cx = np.asarray(cy, np.int64), np.asarray(cx, np.int64)
+        inside = g.contains(cy, cx)
+        valid = np.zeros(len(wx), bool)
+        valid[inside] = ok[cy[inside], cx[inside]]
+        idx = np.nonzero(valid)[0]
+        if len(idx) == 0:
+            return None
+        cells = np.stack([cy[idx], cx[idx]], axis=1)
+        cost_c = cost[cells[:, 0], cells[:, 1]]
+        stale = self._combine(e_old[idx], x_old[idx], cost_c)
+        order = np.argsort(-stale, kind="stable")
+        # lazy greedy: exploring mostly lowers the sums, so a stale score bounds the fresh one;
+        # re-score the best stale candidates in batches until the best fresh score beats every
+        # stale score left, within a budget of a quarter of them (else a full scoring follows)
+        budget = max(self.lazy_rescore, len(order) // 4)
+        best_score, best_cell, done = -np.inf, None, 0
+        while done < min(budget, len(order)):
+            top = order[done: done + self.lazy_rescore]
+            done += len(top)
+            e, x = self.scorer.sums(grid, cells[top])
+            e_old[idx[top]], x_old[idx[top]] = e, x  # fresher sums for the next lazy pick
+            scores = self._combine(e, x, cost_c[top])
+            if np.isfinite(scores).any() and np.nanmax(scores) > best_score:
+                k = int(np.nanargmax(scores))
+                best_score, best_cell = float(scores[k]), cells[top[k]]
+            if done >= len(order) or best_score >= stale[order[done]]:
+                break
+        else:
+            return None
+        if best_cell is None or best_score <= 0:
+            return None
+        bx, by = g.cell_to_world(best_cell[0], best_cell[1])
+        return float(bx), float(by)
 
     def select_goal(self, maps, pose, pmap, from_robot):
         grid = maps.scoring_grid(pose.x, pose.y, self.grid_size)
@@ -288,6 +350,11 @@ class ScorerAgent(MapAgent):
         seen[inside] = explored[ey[inside], ex[inside]]
         ok = np.isfinite(cost) & seen & (np.hypot(cx - pose.x, cy - pose.y)
                                          >= self.min_goal_distance) & ~self._near_bad_goal(cx, cy)
+        if (self.lazy_rescore and self._scored is not None
+                and self._t - self._scored[0] < self.replan_every):
+            goal = self._lazy_goal(grid, ok, cost)
+            if goal is not None:
+                return goal
         cand = np.argwhere(ok)
         if len(cand) == 0:
             return None
@@ -305,7 +372,11 @@ class ScorerAgent(MapAgent):
                     cand = np.vstack([cand, [[int(gy), int(gx)]]])
                     current = len(cand) - 1
         path_cost = cost[cand[:, 0], cand[:, 1]]
-        scores = np.asarray(self.scorer.score(grid, cand, path_cost, self.beta, self.lambda_))
+        explore, exploit = self.scorer.sums(grid, cand)
+        scores = self._combine(explore, exploit, path_cost)
+        wx, wy = g.cell_to_world(cand[:, 0], cand[:, 1])
+        self._scored = (self._t, np.asarray(wx, float), np.asarray(wy, float),
+                        np.array(explore, np.float64), np.array(exploit, np.float64))
         heat = np.full(g.shape, np.nan, dtype=np.float32)
         heat[cand[:, 0], cand[:, 1]] = scores
         self._info_extra = {"score_map": heat, "score_grid": g}

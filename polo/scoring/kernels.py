@@ -213,23 +213,18 @@ def visibility_sums(
                 counted = mine[cell]
                 if occ == 0:
                     new = bits & ~counted
-                    if new == 0:
-                        continue
-                    if alive != cc:
+                    if alive != cc and new != 0:
                         # some ray of this column closed earlier: the layers an open one reaches
                         r = np.uint32(0)
                         for j in range(n_o):
                             m = (ones << np.uint64(shift_lo[a, i, j])) & (
                                 ones >> np.uint64(shift_hi[a, i, j])
                             )
-                            if alive & m:
-                                r |= np.uint32(1) << np.uint32(j)
+                            r |= np.uint32((alive & m) != zero) << np.uint32(j)
                         new &= r
-                        if new == 0:
-                            continue
-                    if counted == 0:
-                        cells[n_touched] = cell
-                        n_touched += 1
+                    # branch-free: list the column if it is seen for the first time
+                    cells[n_touched] = cell
+                    n_touched += (counted == 0) & (new != 0)
                     mine[cell] = counted | new
                 else:
                     # ray order matters: layers in order, closing the rays at occupied voxels
