@@ -5,6 +5,10 @@
 Runs on one core by default (numba/torch/BLAS threads = 1), as the target is stated (DESIGN
 section 12: must >= 40 steps/s, aim >= 100; the home-robot OVMM baseline runs about 24). Prints a
 per-component breakdown (ms per step) and, on the last line, one JSON object.
+
+``polo_exact`` (exact POLo on every reachable cell, the reference POLoNet approximates) is
+included for the record: its dense scoring is seconds per decision on one core, so it runs far
+below the target by construction; the targets apply to the paper's agents.
 """
 
 from __future__ import annotations
@@ -67,7 +71,8 @@ def build(agent: str, detector: str, tmp: str):
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--agents", default="random,fbe,max_prob,max_coverage,polo_2d,polo_r")
+    ap.add_argument("--agents",
+                    default="random,fbe,max_prob,max_coverage,polo_2d,polo_r,polonet,polo_exact")
     ap.add_argument("--detector", default="detic_like")
     ap.add_argument("--episodes", type=int, default=2)
     ap.add_argument("--max-steps", type=int, default=300)
