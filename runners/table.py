@@ -55,7 +55,7 @@ class TableRunner:
         self.config = config or {}
 
     def run(self) -> dict:
-        table = build_table(self.sweep_dir)
+        table = build_table(self.sweep_dir, beta_free=list(self.paper.get("beta_free") or []))
         order = list(self.paper.get("order") or [])
         self.output_dir.mkdir(parents=True, exist_ok=True)
         files = {"table.md": to_markdown(table, self.paper, order),

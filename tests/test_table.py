@@ -217,3 +217,16 @@ def test_callback_writes_table_with_paper_numbers(sweep, tmp_path):
     empty.mkdir()
     TableCallback().on_multirun_end(cfg(empty))
     assert not (empty / "table.md").exists()
+
+
+def test_beta_free_agents_show_no_beta(tmp_path):
+    s = tmp_path / "sweep"
+    _run_dir(s, "agent=max_coverage", [_ep(i, "max_coverage", 5.0) for i in range(2)])
+    _run_dir(s, "agent=polo_r", [_ep(i, "polo_r", 5.0) for i in range(2)])
+    table = build_table(s, beta_free=["max_coverage"])
+    assert table.row("max_coverage", None, "detic_like") is not None
+    assert table.row("polo_r", 5.0, "detic_like") is not None  # POLo keeps its beta
+    md = to_markdown(table, {"names": {"max_coverage": "Max Coverage"}})
+    assert re.search(r"\| Max Coverage \| - \|", md)
+    paper = OmegaConf.to_container(OmegaConf.load(CONF / "table" / "paper.yaml"))
+    assert {"max_coverage", "max_prob"} <= set(paper["beta_free"])

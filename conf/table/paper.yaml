@@ -15,6 +15,8 @@ names:
   polo_exact: POLo exact (all candidates)
   random: Random
   oracle: Oracle (ground-truth path)
+# agents whose decisions ignore beta: their rows show none (the runs still record agent.beta)
+beta_free: [random, rl, fbe, max_coverage, max_prob, oracle]
 order: [random, rl, fbe, max_coverage, max_prob, polo_2d, polo_r, polonet, polo_exact, oracle]
 rows:
   - {agent: polonet, beta: 5.0, detector: detic_like, success: 20.3}

@@ -151,15 +151,20 @@ def _row_split(run: RunDir, record: dict) -> str:
         return "?"
 
 
-def build_table(sweep_dir: str | Path, *, exclude: str | Path | None = None) -> Table:
-    """Group every run dir's episodes into rows (shards merged, duplicate episode ids dropped)."""
+def build_table(sweep_dir: str | Path, *, exclude: str | Path | None = None,
+                beta_free: tuple[str, ...] | list[str] = ()) -> Table:
+    """Group every run dir's episodes into rows (shards merged, duplicate episode ids dropped).
+    Agents in ``beta_free`` ignore beta (Max Coverage, Max Object Prob.): their rows carry none,
+    whatever ``agent.beta`` the run recorded."""
+    beta_free = set(beta_free)
     sweep_dir = Path(sweep_dir)
     runs = find_run_dirs(sweep_dir, Path(exclude) if exclude else None)
     rows: dict[RowKey, Row] = {}
     seen: dict[RowKey, set] = {}
     for run in runs:
         for rec in run.records:
-            key = (str(rec.get("agent", "?")), _beta(rec.get("beta")),
+            agent = str(rec.get("agent", "?"))
+            key = (agent, None if agent in beta_free else _beta(rec.get("beta")),
                    str(rec.get("detector", "?")), _row_split(run, rec))
             row = rows.setdefault(key, Row(*key))
             ids = seen.setdefault(key, set())
