@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+import pytest
 
 from polo.planning.follower import choose_action
 from polo.planning.planner import GeodesicPlanner
@@ -83,3 +84,32 @@ def test_descend_path_ends_at_goal():
     # every waypoint is traversable
     iy, ix = pmap.grid.world_to_cell(path[:, 0], path[:, 1])
     assert pmap.free[iy, ix].all()
+
+
+def _boxed_field(corridor_deg):
+    """Robot at (1, 1) pressed into an inflation margin: finite field only on a 0.15 m disc
+    around it and along one narrow corridor that ends before a full forward step."""
+    g = GridSpec2D(origin_x=0.0, origin_y=0.0, resolution=0.02, ny=100, nx=100)
+    iy, ix = np.mgrid[:100, :100]
+    x, y = g.cell_to_world(iy, ix)
+    dx, dy = x - 1.0, y - 1.0
+    r = np.hypot(dx, dy)
+    a = np.radians(corridor_deg)
+    along = dx * np.cos(a) + dy * np.sin(a)
+    across = np.abs(-dx * np.sin(a) + dy * np.cos(a))
+    ok = (r <= 0.15) | ((along > 0) & (along < 0.2) & (across < 0.03))
+    return np.where(ok, 1.0 - 0.1 * np.clip(along, 0, None), np.inf), g
+
+
+@pytest.mark.parametrize("deg, expected", [(0, Action.MOVE_FORWARD), (-60, Action.TURN_RIGHT),
+                                           (90, Action.TURN_LEFT)])
+def test_boxed_in_robot_heads_for_the_way_out(deg, expected):
+    field, g = _boxed_field(deg)
+    action, _ = choose_action(field, g, Pose(1.0, 1.0, 0.0))
+    assert action == expected
+
+
+def test_boxed_in_robot_skips_bump_blocked_headings():
+    field, g = _boxed_field(0)
+    action, _ = choose_action(field, g, Pose(1.0, 1.0, 0.0), blocked={0})
+    assert action != Action.MOVE_FORWARD

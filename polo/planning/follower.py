@@ -57,7 +57,21 @@ def choose_action(
     key = end + tolerance * turns
     best = int(np.argmin(key))
     if not np.isfinite(end[best]):
-        return Action.TURN_LEFT, math.inf  # boxed in: rotate to look for a way out
+        # boxed in: no heading's full step stays on finite field (e.g. pressed against an
+        # obstacle inside its inflation margin). Head for the way out: the heading whose step
+        # stays finite longest (bump-blocked ones excluded), lower field value on ties; only
+        # when every heading is infinite from the first sample, rotate to look around.
+        run = np.cumprod(np.isfinite(vals), axis=1).sum(axis=1).astype(float)
+        if blocked:
+            run[[b % n for b in blocked]] = 0
+        if run.max() == 0:
+            return Action.TURN_LEFT, math.inf
+        last = vals[np.arange(n), np.maximum(run.astype(int) - 1, 0)]
+        key = -run + 1e-6 * np.where(np.isfinite(last), last, 0.0) + tolerance * 1e-3 * turns
+        best = int(np.argmin(key))
+        if best == 0:
+            return Action.MOVE_FORWARD, math.inf
+        return (Action.TURN_LEFT if best <= n // 2 else Action.TURN_RIGHT), math.inf
     if best == 0:
         if end[0] < here - tolerance or not np.isfinite(here):
             return Action.MOVE_FORWARD, float(end[0])
