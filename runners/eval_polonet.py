@@ -13,6 +13,10 @@ they are). Rows whose checkpoint is null or missing are reported as such, except
   geodesic path cost stored in the pair; regret = (exact max - exact score at POLoNet's argmax) /
   exact max, averaged over test pairs (0 = POLoNet picks the exact POLo goal). A uniformly random
   pick is reported as a reference row.
+* Beta sensitivity of the exact labels (no model involved): for each beta after the first, the
+  share of test pairs whose exact argmax differs from the exact argmax at the first beta, and the
+  regret of keeping that first-beta goal. Near 0 means beta does not change POLo's decisions on
+  this data (the exploitation sum is too small beside the exploration sum), whatever the model.
 
 Writes ``polonet_eval.md`` and ``polonet_eval.json`` into the run directory.
 """
@@ -37,6 +41,33 @@ log = logging.getLogger(__name__)
 # config keys of the paper's rows -> (row name, paper MAE)
 PAPER_ROWS = {"polonet": ("POLoNet", 0.0117), "wo_skip": ("w/o skip connections", 0.0258),
               "wo_augment": ("w/o data augmentation", 0.0190)}
+
+
+def beta_sensitivity(labels: np.ndarray, masks: np.ndarray, cost: np.ndarray,
+                     betas: list[float], lambdas: list[float]) -> dict:
+    """Exact POLo decisions across betas: per ``beta=b,lambda=l`` (b after the first beta) the
+    share of pairs whose exact argmax differs from the first beta's, and the regret of keeping
+    the first beta's goal under b."""
+    out = {}
+    for lam in lambdas:
+        for beta in betas[1:]:
+            flips, regs = [], []
+            for i in range(len(labels)):
+                sel = masks[i] & np.isfinite(cost[i])
+                if sel.sum() < 2:
+                    continue
+                e, x, d = labels[i, 0][sel], labels[i, 1][sel], cost[i][sel]
+                decay = np.exp(-lam * d)
+                ref = int(np.argmax((e + betas[0] * x) * decay))
+                exact = (e + beta * x) * decay
+                flips.append(int(np.argmax(exact)) != ref)
+                best = float(exact.max())
+                regs.append((best - float(exact[ref])) / best if best > 0 else np.nan)
+            v = np.asarray(regs, dtype=float)
+            out[f"beta={beta:g},lambda={lam:g}"] = {
+                "changed": float(np.mean(flips)) if flips else None,
+                "regret": float(np.nanmean(v)) if v.size else None, "pairs": len(flips)}
+    return out
 
 
 def regret(explore: np.ndarray, exploit: np.ndarray, pred_e: np.ndarray, pred_x: np.ndarray,
@@ -142,9 +173,11 @@ class EvalPolonetRunner:
             row["regret"] = self._regrets(labels, pred * scale.reshape(1, 2, 1, 1), masks, cost)
             rows.append(row)
         rand = self._regrets(labels, rng.random(labels.shape).astype(np.float32), masks, cost)
+        sens = beta_sensitivity(labels, masks, cost, self.betas, self.lambdas)
         result = {"split": self.split, "pairs": int(len(idx)), "label_scale":
                   None if scale is None else scale.tolist(), "rows": rows,
-                  "random_pick_regret": rand, "betas": self.betas, "lambdas": self.lambdas,
+                  "random_pick_regret": rand, "exact_beta_sensitivity": sens,
+                  "betas": self.betas, "lambdas": self.lambdas,
                   "seconds": round(time.time() - t0, 1), "code_version": code_version(),
                   "config": self.config}
         self.output_dir.mkdir(parents=True, exist_ok=True)
@@ -201,4 +234,14 @@ class EvalPolonetRunner:
         lines.append("| random pick (reference) | - | - | - | - | "
                      + " | ".join(f"{fmt(rr[k]['mean'], 3)} ({fmt(rr[k]['top1'], 2)})"
                                   for k in keys) + " |")
+        sens = result.get("exact_beta_sensitivity") or {}
+        if sens:
+            b0 = result["betas"][0]
+            lines += ["", f"Does beta change the exact POLo decision? (vs beta={b0:g}, exact "
+                      "labels, no model)", "",
+                      "| beta, lambda | pairs whose exact goal changes | regret of the "
+                      f"beta={b0:g} goal |", "| --- | --- | --- |"]
+            for k, v in sens.items():
+                lines.append(f"| {k} | {fmt(v['changed'], 2)} ({v['pairs']} pairs) | "
+                             f"{fmt(v['regret'], 3)} |")
         return "\n".join(lines) + "\n"

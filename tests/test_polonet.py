@@ -259,3 +259,21 @@ def test_datagen_train_eval_end_to_end(tmp_path):
                     f"runner.checkpoints.polonet={out['checkpoint']}"], tmp_path / "ev")
     res = instantiate(cfg.runner, _convert_="partial").run()
     assert res["rows"][0]["status"] == "ok" and (tmp_path / "ev" / "polonet_eval.md").exists()
+
+
+def test_beta_sensitivity_of_exact_labels():
+    from runners.eval_polonet import beta_sensitivity
+
+    cost = np.zeros((2, 1, 3))
+    masks = np.ones((2, 1, 3), bool)
+    labels = np.zeros((2, 2, 1, 3))
+    # pair 0: cell 0 wins on exploration, cell 2 once exploitation weighs 3x -> the goal changes
+    labels[0, 0, 0] = [10.0, 0.0, 7.0]
+    labels[0, 1, 0] = [0.0, 0.0, 2.0]
+    # pair 1: exploitation negligible -> the same goal at every beta
+    labels[1, 0, 0] = [10.0, 5.0, 1.0]
+    labels[1, 1, 0] = [0.0, 0.01, 0.0]
+    out = beta_sensitivity(labels, masks, cost, [1.0, 3.0], [0.0])
+    assert out["beta=3,lambda=0"]["changed"] == 0.5 and out["beta=3,lambda=0"]["pairs"] == 2
+    # keeping the beta=1 goal (cell 0: 10) under beta=3 (best 7 + 6 = 13) -> regret 3/13, halved
+    assert out["beta=3,lambda=0"]["regret"] == pytest.approx(0.5 * 3 / 13)
