@@ -58,11 +58,10 @@ def beta_sensitivity(labels: np.ndarray, masks: np.ndarray, cost: np.ndarray,
                     continue
                 e, x, d = labels[i, 0][sel], labels[i, 1][sel], cost[i][sel]
                 decay = np.exp(-lam * d)
-                ref = int(np.argmax((e + betas[0] * x) * decay))
-                exact = (e + beta * x) * decay
-                flips.append(int(np.argmax(exact)) != ref)
-                best = float(exact.max())
-                regs.append((best - float(exact[ref])) / best if best > 0 else np.nan)
+                flips.append(int(np.argmax((e + beta * x) * decay))
+                             != int(np.argmax((e + betas[0] * x) * decay)))
+                # the first beta's exact goal as the "prediction"
+                regs.append(regret(e, x, e + betas[0] * x, np.zeros_like(x), d, beta, lam))
             v = np.asarray(regs, dtype=float)
             out[f"beta={beta:g},lambda={lam:g}"] = {
                 "changed": float(np.mean(flips)) if flips else None,

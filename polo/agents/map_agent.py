@@ -21,7 +21,7 @@ from scipy import ndimage
 from polo.errors import check_range
 from polo.planning.follower import BumpMemory, choose_action, sample_field
 from polo.planning.planner import GeodesicPlanner, PlanningMap, descend_path
-from polo.scoring.polo import distance_decay
+from polo.scoring.polo import combine_sums
 from polo.types import Action, AgentInfo, CameraSpec, MapView, Percept, Pose, Task
 
 
@@ -289,11 +289,9 @@ class ScorerAgent(MapAgent):
         self._scored = None  # last full scoring: (t, world x, world y, explore, exploit)
 
     def _combine(self, explore, exploit, path_cost):
-        """eq. 3 from the two sums: (explore + beta exploit) * exp(-lambda d_z) (every scorer's
-        ``score``; the one-sum baselines return zeros as the second sum)."""
-        e = np.asarray(explore, np.float64)
-        return (e + float(self.beta) * np.asarray(exploit, np.float64)) * distance_decay(
-            path_cost, self.lambda_, len(e))
+        """eq. 3 with this agent's beta and lambda (every scorer's ``score``; the one-sum
+        baselines return zeros as the second sum)."""
+        return combine_sums(explore, exploit, path_cost, self.beta, self.lambda_)
 
     def _lazy_goal(self, grid, ok, cost):
         """The goal from the still-valid candidates of the last full scoring, re-scored on the
@@ -302,7 +300,6 @@ class ScorerAgent(MapAgent):
         _, wx, wy, e_old, x_old = self._scored
         g = grid.grid
         cy, cx = g.world_to_cell(wx, wy)
-        cy, cx = np.asarray(cy, np.int64), np.asarray(cx, np.int64)
         inside = g.contains(cy, cx)
         valid = np.zeros(len(wx), bool)
         valid[inside] = ok[cy[inside], cx[inside]]

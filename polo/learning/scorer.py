@@ -73,6 +73,6 @@ class PoloNetScorer:
     def score(self, grid: ScoringGrid, candidates: np.ndarray, path_cost: np.ndarray,
               beta: float, lambda_: float) -> np.ndarray:
         """POLo score (eq. 3) with the network's sums: ``(e + beta x) exp(-lambda_ d)``."""
-        explore, exploit = self.sums(grid, candidates)
-        decay = np.exp(-float(lambda_) * np.asarray(path_cost, dtype=np.float64))
-        return ((explore + float(beta) * exploit) * decay).astype(np.float64)
+        from polo.scoring.polo import combine_sums
+
+        return combine_sums(*self.sums(grid, candidates), path_cost, beta, lambda_)

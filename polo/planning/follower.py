@@ -24,6 +24,11 @@ def sample_field(field: np.ndarray, grid: GridSpec2D, x, y) -> np.ndarray:
     return out
 
 
+def _turn_toward(heading: int, n: int) -> Action:
+    """The turn toward relative heading index ``heading`` of ``n`` (left up to half a turn)."""
+    return Action.TURN_LEFT if heading <= n // 2 else Action.TURN_RIGHT
+
+
 def choose_action(
     field: np.ndarray,
     grid: GridSpec2D,
@@ -69,9 +74,7 @@ def choose_action(
         last = vals[np.arange(n), np.maximum(run.astype(int) - 1, 0)]
         key = -run + 1e-6 * np.where(np.isfinite(last), last, 0.0) + tolerance * 1e-3 * turns
         best = int(np.argmin(key))
-        if best == 0:
-            return Action.MOVE_FORWARD, math.inf
-        return (Action.TURN_LEFT if best <= n // 2 else Action.TURN_RIGHT), math.inf
+        return (Action.MOVE_FORWARD if best == 0 else _turn_toward(best, n)), math.inf
     if best == 0:
         if end[0] < here - tolerance or not np.isfinite(here):
             return Action.MOVE_FORWARD, float(end[0])
@@ -79,7 +82,7 @@ def choose_action(
         if escape and here > tolerance:
             return Action.MOVE_FORWARD, float(end[0])
         return Action.STOP, here
-    return (Action.TURN_LEFT if best <= n // 2 else Action.TURN_RIGHT), float(end[best])
+    return _turn_toward(best, n), float(end[best])
 
 
 class BumpMemory:

@@ -7,7 +7,7 @@ import numpy as np
 from scipy.ndimage import maximum_filter
 
 from polo.errors import check_range
-from polo.scoring.polo import PoloScorer, check_candidates, distance_decay
+from polo.scoring.polo import PoloScorer, check_candidates, combine_sums
 from polo.types import ScoringGrid
 
 
@@ -21,7 +21,7 @@ def _single_sum_score(
 ) -> np.ndarray:
     """score() of the one-sum baselines: first sum * exp(-lambda d_z); beta is ignored."""
     first, _ = self.sums(grid, candidates)
-    return first * distance_decay(path_cost, lambda_, len(first))
+    return combine_sums(first, np.zeros_like(first), path_cost, 0.0, lambda_)
 
 
 class GainScorer(PoloScorer):

@@ -76,6 +76,14 @@ def distance_decay(path_cost: np.ndarray, lambda_: float, n: int) -> np.ndarray:
     return out
 
 
+def combine_sums(explore, exploit, path_cost, beta: float, lambda_: float) -> np.ndarray:
+    """eq. 3 from the two sums: (explore + beta * exploit) * exp(-lambda * d_z), float64 (N,)."""
+    check_range("agent.beta", beta, 0)
+    e = np.asarray(explore, np.float64).reshape(-1)
+    return (e + float(beta) * np.asarray(exploit, np.float64).reshape(-1)) * distance_decay(
+        path_cost, lambda_, len(e))
+
+
 _INV_DIST_CACHE: dict[tuple, np.ndarray] = {}
 
 
@@ -237,9 +245,7 @@ class PoloScorer:
         lambda_: float,
     ) -> np.ndarray:
         """POLo(z) = (explore + beta * exploit) * exp(-lambda_ * path_cost) (eq. 3), (N,)."""
-        check_range("agent.beta", beta, 0)
-        explore, exploit = self.sums(grid, candidates)
-        return (explore + float(beta) * exploit) * distance_decay(path_cost, lambda_, len(explore))
+        return combine_sums(*self.sums(grid, candidates), path_cost, beta, lambda_)
 
     def select_candidates(self, mask: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Every True cell of ``mask`` (POLo exact) or ``num_candidates`` sampled ones (POLo-R)."""
