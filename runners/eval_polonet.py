@@ -15,8 +15,9 @@ they are). Rows whose checkpoint is null or missing are reported as such, except
   pick is reported as a reference row.
 * Beta sensitivity of the exact labels (no model involved): for each beta after the first, the
   share of test pairs whose exact argmax differs from the exact argmax at the first beta, and the
-  regret of keeping that first-beta goal. Near 0 means beta does not change POLo's decisions on
-  this data (the exploitation sum is too small beside the exploration sum), whatever the model.
+  regret of keeping that first-beta goal, also among the pairs with any exploitation (beta can
+  only matter there). Near 0 means beta does not change POLo's decisions on this data (the
+  exploitation sum is too small beside the exploration sum), whatever the model.
 
 Writes ``polonet_eval.md`` and ``polonet_eval.json`` into the run directory.
 """
@@ -46,26 +47,35 @@ PAPER_ROWS = {"polonet": ("POLoNet", 0.0117), "wo_skip": ("w/o skip connections"
 def beta_sensitivity(labels: np.ndarray, masks: np.ndarray, cost: np.ndarray,
                      betas: list[float], lambdas: list[float]) -> dict:
     """Exact POLo decisions across betas: per ``beta=b,lambda=l`` (b after the first beta) the
-    share of pairs whose exact argmax differs from the first beta's, and the regret of keeping
-    the first beta's goal under b."""
+    share of pairs whose exact argmax differs from the first beta's (over all pairs, and over the
+    pairs with any exploitation, the only ones where beta can matter), the regret of keeping the
+    first beta's goal under b, and the exploitation share ``b x / (e + b x)`` of the score at the
+    exact goal under b (mean over the pairs with exploitation)."""
     out = {}
     for lam in lambdas:
         for beta in betas[1:]:
-            flips, regs = [], []
+            flips, regs, has, share = [], [], [], []
             for i in range(len(labels)):
                 sel = masks[i] & np.isfinite(cost[i])
                 if sel.sum() < 2:
                     continue
                 e, x, d = labels[i, 0][sel], labels[i, 1][sel], cost[i][sel]
                 decay = np.exp(-lam * d)
-                flips.append(int(np.argmax((e + beta * x) * decay))
-                             != int(np.argmax((e + betas[0] * x) * decay)))
+                best = int(np.argmax((e + beta * x) * decay))
+                flips.append(best != int(np.argmax((e + betas[0] * x) * decay)))
+                has.append(bool((x > 0).any()))
+                tot = e[best] + beta * x[best]
+                share.append(float(beta * x[best] / tot) if tot > 0 else 0.0)
                 # the first beta's exact goal as the "prediction"
                 regs.append(regret(e, x, e + betas[0] * x, np.zeros_like(x), d, beta, lam))
             v = np.asarray(regs, dtype=float)
+            f, h, sh = (np.asarray(a) for a in (flips, has, share))
             out[f"beta={beta:g},lambda={lam:g}"] = {
-                "changed": float(np.mean(flips)) if flips else None,
-                "regret": float(np.nanmean(v)) if v.size else None, "pairs": len(flips)}
+                "changed": float(f.mean()) if f.size else None,
+                "regret": float(np.nanmean(v)) if v.size else None, "pairs": int(f.size),
+                "pairs_with_exploitation": int(h.sum()),
+                "changed_given_exploitation": float(f[h].mean()) if h.any() else None,
+                "exploit_share_given_exploitation": float(sh[h].mean()) if h.any() else None}
     return out
 
 
@@ -239,8 +249,12 @@ class EvalPolonetRunner:
             lines += ["", f"Does beta change the exact POLo decision? (vs beta={b0:g}, exact "
                       "labels, no model)", "",
                       "| beta, lambda | pairs whose exact goal changes | regret of the "
-                      f"beta={b0:g} goal |", "| --- | --- | --- |"]
+                      f"beta={b0:g} goal | pairs with exploitation | goal changes among them | "
+                      "exploitation share of the score at the goal, among them |",
+                      "| --- | --- | --- | --- | --- | --- |"]
             for k, v in sens.items():
                 lines.append(f"| {k} | {fmt(v['changed'], 2)} ({v['pairs']} pairs) | "
-                             f"{fmt(v['regret'], 3)} |")
+                             f"{fmt(v['regret'], 3)} | {v.get('pairs_with_exploitation', '-')} | "
+                             f"{fmt(v.get('changed_given_exploitation'), 2)} | "
+                             f"{fmt(v.get('exploit_share_given_exploitation'), 2)} |")
         return "\n".join(lines) + "\n"

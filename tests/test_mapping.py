@@ -205,12 +205,12 @@ def _table_scene():
     return s
 
 
-def _top_voxels(m: Voxel3DMapper) -> np.ndarray:
-    """Relative log-odds of occupied voxels of the table top layer (z 0.70-0.75)."""
+def _top_voxels(m: Voxel3DMapper, x1: float = 1.95, x0: float = 1.05) -> np.ndarray:
+    """Relative log-odds of occupied voxels of the table top layer (z 0.70-0.75), x0 <= x < x1."""
     g = m.grid3d
     iz = int(0.72 / g.voxel_size)
-    iy0, ix0 = voxel_of(m, (1.05, -0.45, 0))[1:]
-    iy1, ix1 = voxel_of(m, (1.95, 0.45, 0))[1:]
+    iy0, ix0 = voxel_of(m, (x0, -0.45, 0))[1:]
+    iy1, ix1 = voxel_of(m, (x1, 0.45, 0))[1:]
     occ = m.log_odds_occ[iz, iy0:iy1, ix0:ix1] > 0
     return m.log_odds_prob[iz, iy0:iy1, ix0:ix1][occ]
 
@@ -220,18 +220,23 @@ def test_goal_detection_raises_and_negative_evidence_lowers():
     pose = Pose(0.2, 0.0, 0.0)
     obs = scene.render(pose, CAM)
     on_table = obs.instance_ids == 10
-    l0 = float(logit(0.1))
-    # close look, no detection: checked -> lower
     m = small_mapper()
+    l0 = m.l0
+    # close look, no detection: the near part of the top (< ~1.3 m from the camera) is checked
+    # -> lower; its far part is seen beyond likelihood.close_distance -> raised
     m.reset(pose, CAM, None)
     m.update(obs, Detection(np.zeros_like(obs.depth), on_table.astype(np.float32)))
-    top = _top_voxels(m)
+    top = _top_voxels(m, x1=1.35)
     assert top.size > 20 and (top < l0).all()
+    far = _top_voxels(m, x0=1.75)
+    assert far.size > 5 and (far > l0).all()
     # close look with the goal detected on the table: raise
     m.reset(pose, CAM, None)
-    m.update(obs, Detection(on_table.astype(np.float32) * 0.9, on_table.astype(np.float32)))
+    det = Detection(on_table.astype(np.float32) * 0.9, on_table.astype(np.float32))
+    m.update(obs, det)
     top = _top_voxels(m)
     assert (top > l0 + 1.0).all()
+    m.update(obs, det)  # a second frame of the same detection: found
     p, xyz = m.max_goal_probability()
     assert p > 0.5 and 1.0 <= xyz[0] <= 2.0 and xyz[2] < 0.8
 
@@ -239,8 +244,8 @@ def test_goal_detection_raises_and_negative_evidence_lowers():
 def test_table_top_from_far_rises_then_falls_after_close_look():
     scene = _table_scene()
     far, near = Pose(-2.5, 0.0, 0.0), Pose(0.3, 0.0, 0.0)
-    l0 = float(logit(0.1))
     m = small_mapper()
+    l0 = m.l0
     m.reset(far, CAM, None)
     obs = scene.render(far, CAM)
     recp = (obs.instance_ids == 10).astype(np.float32)
@@ -266,7 +271,7 @@ def test_known_free_reports_zero_unknown_p0():
     p = m.probability()
     st_ = m.state()
     assert (p[st_ == ScoringGrid.FREE] == 0).all()
-    assert np.allclose(p[st_ == ScoringGrid.UNKNOWN], 0.1)
+    assert np.allclose(p[st_ == ScoringGrid.UNKNOWN], m.p0)
 
 
 def _handmade() -> Voxel3DMapper:
@@ -275,7 +280,7 @@ def _handmade() -> Voxel3DMapper:
     occ, dp = m.log_odds_occ, m.log_odds_prob_relative
     # block (kz=1, jy=10, jx=10): one occupied sub-voxel (p=0.8), one free, rest unknown
     occ[2, 20, 20] = 2.0
-    dp[2, 20, 20] = float(logit(0.8) - logit(0.1))
+    dp[2, 20, 20] = float(logit(0.8)) - m.l0
     occ[3, 21, 21] = -1.0
     dp[3, 21, 21] = 3.0  # a free voxel's probability never shows
     # block (kz=0, jy=12, jx=12): free sub-voxels only
@@ -283,9 +288,9 @@ def _handmade() -> Voxel3DMapper:
     occ[1, 25, 25] = -1.0
     # block (kz=2, jy=14, jx=14): two occupied, max p wins
     occ[4, 28, 28] = 1.0
-    dp[4, 28, 28] = float(logit(0.3) - logit(0.1))
+    dp[4, 28, 28] = float(logit(0.3)) - m.l0
     occ[5, 29, 29] = 1.0
-    dp[5, 29, 29] = float(logit(0.6) - logit(0.1))
+    dp[5, 29, 29] = float(logit(0.6)) - m.l0
     m._explored[:] = (occ != 0).any(axis=0)  # the invariant update() keeps
     return m
 
@@ -303,7 +308,7 @@ def test_scoring_grid_pooling_semantics_and_alignment():
     assert sg.state[0, c + 2, c + 2] == ScoringGrid.FREE and sg.prob[0, c + 2, c + 2] == 0.0
     assert sg.state[2, c + 4, c + 4] == ScoringGrid.OCCUPIED
     assert sg.prob[2, c + 4, c + 4] == pytest.approx(0.6)
-    assert sg.state[5, c, c] == ScoringGrid.UNKNOWN and sg.prob[5, c, c] == pytest.approx(0.1)
+    assert sg.state[5, c, c] == ScoringGrid.UNKNOWN and sg.prob[5, c, c] == pytest.approx(m.p0)
     # the crop's cell (c, c) is the world cell containing the centre
     iy, ix = sg.grid.world_to_cell(cx, cy)
     assert (int(iy), int(ix)) == (c, c)
@@ -316,7 +321,7 @@ def test_scoring_grid_pooling_semantics_and_alignment():
     assert a.size > 0 and np.array_equal(a, b)
     # cells outside the global grid are unknown with p0
     out = m.scoring_grid(g.origin_x - 5.0, g.origin_y - 5.0, size=16)
-    assert (out.state == ScoringGrid.UNKNOWN).all() and np.allclose(out.prob, 0.1)
+    assert (out.state == ScoringGrid.UNKNOWN).all() and np.allclose(out.prob, m.p0)
 
 
 def test_polonet_input_values():
@@ -329,7 +334,8 @@ def test_polonet_input_values():
     assert x[1, c, c] == pytest.approx(0.8)
     assert x[0, c + 2, c + 2] == 0.0
     assert x[5, c, c] == -1.0
-    assert set(np.unique(x)) <= {-1.0, 0.0, np.float32(0.8), np.float32(0.6)}
+    vals = np.unique(x)
+    assert np.isclose(vals[:, None], [-1.0, 0.0, 0.8, 0.6], atol=1e-6).any(axis=1).all()
 
 
 def test_room_views_and_coarse_carving_agrees_with_exact():

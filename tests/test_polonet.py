@@ -277,3 +277,12 @@ def test_beta_sensitivity_of_exact_labels():
     assert out["beta=3,lambda=0"]["changed"] == 0.5 and out["beta=3,lambda=0"]["pairs"] == 2
     # keeping the beta=1 goal (cell 0: 10) under beta=3 (best 7 + 6 = 13) -> regret 3/13, halved
     assert out["beta=3,lambda=0"]["regret"] == pytest.approx(0.5 * 3 / 13)
+    # pair 2: no exploitation at all -> excluded from the conditional figures
+    labels3 = np.concatenate([labels, np.zeros((1, 2, 1, 3))])
+    labels3[2, 0, 0] = [1.0, 2.0, 3.0]
+    out3 = beta_sensitivity(labels3, np.ones((3, 1, 3), bool), np.zeros((3, 1, 3)), [1.0, 3.0], [0.0])
+    v = out3["beta=3,lambda=0"]
+    assert v["pairs"] == 3 and v["pairs_with_exploitation"] == 2
+    assert v["changed"] == pytest.approx(1 / 3) and v["changed_given_exploitation"] == 0.5
+    # beta=3 goals: pair 0 cell 2 (6 of 13), pair 1 cell 0 (no exploitation there: 0)
+    assert v["exploit_share_given_exploitation"] == pytest.approx(0.5 * 6 / 13)

@@ -13,8 +13,11 @@ p_occ_max: 0.97
 occupied_threshold: 0.5   # occupied if p > this
 free_threshold: 0.5       # free if p < this (in between / never observed: unknown)
 # object probability M^p, paper eq. (2): l_t = l_{t-1} + logit(p(v|o_t)) - logit(p0), clamped
-p0: 0.1                   # prior of an unobserved voxel
-p_min: 0.001              # clamping
+# p0 is small so that a promising surface (p >= scorer.delta) outweighs many unknown voxels: with
+# p0 = 0.1 the exploration sum was ~80x the exploitation sum and beta 1..5 changed no decision
+# (docs/results/beta_sensitivity.md); "checked" likelihoods below must stay under p0.
+p0: 0.001                 # prior of an unobserved voxel
+p_min: 1.0e-6             # clamping
 p_max: 0.999
 no_goal_cap: 0.5          # evidence without a goal detection never raises p above this (1.0 = pure eq. 2)
 goal_evidence: 0.5        # goal score from which evidence counts as a goal detection for the cap
@@ -32,8 +35,8 @@ likelihood:
   p_goal: 0.95            # likelihood of a confident, close goal detection
   goal_decay: 4.0         # m; goal evidence weight exp(-d / goal_decay)
   p_recp_far: 0.3         # receptacle surface seen from far: something may be there unseen
-  p_recp_checked: 0.02    # receptacle surface seen from close without a goal detection
-  p_background_close: 0.02  # any other surface seen from close without a goal detection
+  p_recp_checked: 1.0e-5  # receptacle surface seen from close without a goal detection
+  p_background_close: 1.0e-5  # any other surface seen from close without a goal detection
   p_background_far: null  # other surfaces seen from far (null = p0, no information)
-  close_distance: 1.5     # m; full "checked" weight up to here ...
-  far_distance: 3.0       # m; ... falling linearly to 0 here (far weight = 1 - close weight)
+  close_distance: 1.0     # m; full "checked" weight up to here (detic_like finds a cup ~85%) ...
+  far_distance: 2.0       # m; ... falling linearly to 0 here (far weight = 1 - close weight)

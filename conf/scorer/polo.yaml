@@ -1,11 +1,11 @@
 # POLo exact (paper eq. 3) on the 10 cm scoring grid: every candidate the agent passes is scored.
 _target_: polo.scoring.PoloScorer
 # visible voxels with p >= delta form the exploitation sum (weighted by beta), the rest the
-# exploration sum. 0.25 sits above the mapper's unknown prior p0 (0.1) and checked surfaces
-# (~0.02) and below unchecked receptacle tops seen from far (0.3-0.5, capped by
-# mapper.no_goal_cap) and goal detections: exploitation = "promising, not yet checked".
-# (At 0.5 only goal detections would count, and beta would hardly matter.)
-delta: 0.25
+# exploration sum. 0.05 is 50x the mapper's unknown prior p0 (0.001) and far above checked
+# surfaces (~1e-5), below receptacle surfaces seen from beyond mapper.likelihood.close_distance
+# (rising with every such frame up to mapper.no_goal_cap = 0.5) and goal detections:
+# exploitation = "promising, not yet checked" (docs/results/beta_sensitivity.md).
+delta: 0.05
 range_m: 10.0         # horizontal ray range in metres (the depth camera's range)
 camera_height: 1.31   # camera height above the floor in metres (Stretch head camera)
 n_azimuth: 640        # azimuths (multiple of 4): rays 1 voxel apart at 10 m

@@ -1,7 +1,7 @@
 # POLo-2D: eq. 3 on the floor-plane projection (column occupied if any voxel is, unknown if all
 # are; probability = max over the column) with a 2D panoramic ray cast. A table blocks like a wall.
 _target_: polo.scoring.Polo2DScorer
-delta: 0.25           # exploitation threshold on the column probability (see polo.yaml)
+delta: 0.05           # exploitation threshold on the column probability (see polo.yaml)
 range_m: 10.0         # horizontal ray range in metres
 n_azimuth: 640        # azimuths (multiple of 4)
 num_candidates: 150   # sampled uniformly like POLo-R (null = every candidate passed)

@@ -53,11 +53,11 @@ class DistanceWeightedLikelihood:
         p_goal: float = 0.95,
         goal_decay: float = 4.0,
         p_recp_far: float = 0.3,
-        p_recp_checked: float = 0.02,
-        p_background_close: float = 0.02,
+        p_recp_checked: float = 1e-5,
+        p_background_close: float = 1e-5,
         p_background_far: float | None = None,
-        close_distance: float = 1.5,
-        far_distance: float = 3.0,
+        close_distance: float = 1.0,
+        far_distance: float = 2.0,
     ):
         k = "mapper.likelihood."
         for name, v in (

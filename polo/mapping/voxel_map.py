@@ -110,8 +110,8 @@ class Voxel3DMapper:
         p_occ_max: float = 0.97,
         occupied_threshold: float = 0.5,
         free_threshold: float = 0.5,
-        p0: float = 0.1,
-        p_min: float = 0.001,
+        p0: float = 0.001,
+        p_min: float = 1e-6,
         p_max: float = 0.999,
         no_goal_cap: float = 0.5,
         goal_evidence: float = 0.5,
@@ -176,6 +176,13 @@ class Voxel3DMapper:
         self.carve_levels = int(carve_levels)
         self.carve_spacing = float(carve_spacing)
         self.goal_support_px = int(goal_support_px)
+        for name in ("p_recp_checked", "p_background_close"):
+            v = getattr(likelihood, name, None)
+            if v is not None and v >= p0:
+                raise ConfigError(
+                    f"mapper.likelihood.{name}",
+                    f"{v} must be below mapper.p0={p0} (a surface checked from close lowers p)",
+                )
         self.likelihood = likelihood
         self._camera: CameraSpec | None = None
         self._spec: Grid3DSpec | None = None

@@ -127,7 +127,7 @@ class PoloScorer:
     def __init__(
         self,
         *,
-        delta: float = 0.5,
+        delta: float = 0.05,
         range_m: float = 10.0,
         camera_height: float = 1.31,
         n_azimuth: int = 640,
@@ -280,7 +280,7 @@ class Polo2DScorer(PoloScorer):
     def __init__(
         self,
         *,
-        delta: float = 0.5,
+        delta: float = 0.05,
         range_m: float = 10.0,
         n_azimuth: int = 640,
         num_candidates: int | None = None,
