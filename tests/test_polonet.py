@@ -280,7 +280,8 @@ def test_beta_sensitivity_of_exact_labels():
     # pair 2: no exploitation at all -> excluded from the conditional figures
     labels3 = np.concatenate([labels, np.zeros((1, 2, 1, 3))])
     labels3[2, 0, 0] = [1.0, 2.0, 3.0]
-    out3 = beta_sensitivity(labels3, np.ones((3, 1, 3), bool), np.zeros((3, 1, 3)), [1.0, 3.0], [0.0])
+    ones, zeros = np.ones((3, 1, 3), bool), np.zeros((3, 1, 3))
+    out3 = beta_sensitivity(labels3, ones, zeros, [1.0, 3.0], [0.0])
     v = out3["beta=3,lambda=0"]
     assert v["pairs"] == 3 and v["pairs_with_exploitation"] == 2
     assert v["changed"] == pytest.approx(1 / 3) and v["changed_given_exploitation"] == 0.5
