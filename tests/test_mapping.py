@@ -56,6 +56,11 @@ def test_config_errors_name_key():
         Voxel3DMapper(p0=1.5)
     with pytest.raises(ConfigError, match="mapper.likelihood.far_distance"):
         DistanceWeightedLikelihood(close_distance=2.0, far_distance=1.0)
+    # a close look must lower p: "checked" likelihoods at or above the prior are refused
+    with pytest.raises(ConfigError, match="mapper.likelihood.p_recp_checked"):
+        Voxel3DMapper(p0=0.001, likelihood=DistanceWeightedLikelihood(p_recp_checked=0.01))
+    Voxel3DMapper(p0=0.1, p_min=0.001, likelihood=DistanceWeightedLikelihood(
+        p_recp_checked=0.02, p_background_close=0.02))  # the old calibration stays expressible
 
 
 def test_grid_centred_on_start_pose():
