@@ -254,7 +254,7 @@ class EvalPolonetRunner:
                       "| --- | --- | --- | --- | --- | --- |"]
             for k, v in sens.items():
                 lines.append(f"| {k} | {fmt(v['changed'], 2)} ({v['pairs']} pairs) | "
-                             f"{fmt(v['regret'], 3)} | {v.get('pairs_with_exploitation', '-')} | "
-                             f"{fmt(v.get('changed_given_exploitation'), 2)} | "
-                             f"{fmt(v.get('exploit_share_given_exploitation'), 2)} |")
+                             f"{fmt(v['regret'], 3)} | {v['pairs_with_exploitation']} | "
+                             f"{fmt(v['changed_given_exploitation'], 2)} | "
+                             f"{fmt(v['exploit_share_given_exploitation'], 2)} |")
         return "\n".join(lines) + "\n"

@@ -13,6 +13,7 @@ import torch
 from polo.errors import check_choice, check_range
 from polo.learning.checkpoint import DEFAULT_CHECKPOINT, load_checkpoint
 from polo.learning.features import polonet_input
+from polo.scoring.polo import combine_sums
 from polo.types import ScoringGrid
 
 
@@ -73,6 +74,4 @@ class PoloNetScorer:
     def score(self, grid: ScoringGrid, candidates: np.ndarray, path_cost: np.ndarray,
               beta: float, lambda_: float) -> np.ndarray:
         """POLo score (eq. 3) with the network's sums: ``(e + beta x) exp(-lambda_ d)``."""
-        from polo.scoring.polo import combine_sums
-
         return combine_sums(*self.sums(grid, candidates), path_cost, beta, lambda_)

@@ -83,6 +83,16 @@ class DistanceWeightedLikelihood:
         self.close_distance = float(close_distance)
         self.far_distance = float(far_distance)
 
+    def check_prior(self, p0: float) -> None:
+        """The mapper's prior must sit above the "checked" likelihoods (a close look lowers p)."""
+        for name in ("p_recp_checked", "p_background_close"):
+            v = getattr(self, name)
+            if v >= p0:
+                raise ConfigError(
+                    f"mapper.likelihood.{name}",
+                    f"{v} must be below mapper.p0={p0} (a surface checked from close lowers p)",
+                )
+
     def log_ratio(
         self, s_goal: np.ndarray, s_recp: np.ndarray, distance: np.ndarray, p0: float
     ) -> np.ndarray:

@@ -176,13 +176,9 @@ class Voxel3DMapper:
         self.carve_levels = int(carve_levels)
         self.carve_spacing = float(carve_spacing)
         self.goal_support_px = int(goal_support_px)
-        for name in ("p_recp_checked", "p_background_close"):
-            v = getattr(likelihood, name, None)
-            if v is not None and v >= p0:
-                raise ConfigError(
-                    f"mapper.likelihood.{name}",
-                    f"{v} must be below mapper.p0={p0} (a surface checked from close lowers p)",
-                )
+        check_prior = getattr(likelihood, "check_prior", None)  # optional part of the protocol
+        if check_prior is not None:
+            check_prior(p0)
         self.likelihood = likelihood
         self._camera: CameraSpec | None = None
         self._spec: Grid3DSpec | None = None
