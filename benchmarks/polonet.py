@@ -1,11 +1,19 @@
-"""POLoNet decision time on CPU vs dense exact POLo (DESIGN section 12).
+"""POLoNet speed and numerics on CPU: fp32 vs bf16 autocast, and vs dense exact POLo.
 
-A decision = input tensor build from the ScoringGrid + U-Net forward on 1x15x192x192 + goal pick
-(argmax of (e + beta x) exp(-lambda d) over the navigable cells). The peer in the same process
-is exact POLo (numba) at every navigable cell of the same grid. Uses the shipped checkpoint when
-present, else an untrained network of the default size (the time does not depend on weights).
+* Decision time: input tensor build from the ScoringGrid + U-Net forward on 1x15x192x192 + goal
+  pick (argmax of (e + beta x) exp(-lambda d) over the navigable cells), for fp32 and bf16 and each
+  thread count. The peer in the same process is exact POLo (numba) at every navigable cell of the
+  same grid.
+* Training time per sample (forward + masked-L1/decision loss + backward + AdamW step, batch
+  ``--batch``) for fp32 and bf16 autocast.
+* Agreement: test MAE and decision regret of the same checkpoint evaluated in fp32 and in bf16 on
+  ``--data-dir``'s test pairs (``runner=datagen`` output; skipped when absent), so a precision
+  change that moved the decisions would show.
 
-    python benchmarks/polonet.py [--repeats 10] [--threads 1 2]
+Uses the shipped checkpoint when present, else an untrained network of the default size (the
+times do not depend on weights).
+
+    python benchmarks/polonet.py [--repeats 10] [--threads 1 2] [--data-dir outputs/polonet_data_v3]
 
 Last line: one JSON object (seconds; ratios as plain numbers; "cores": os.cpu_count()).
 """
@@ -33,12 +41,80 @@ def _decision(scorer, grid, cand, cost, beta=5.0, lambda_=0.1):
     return cand[int(np.argmax(scores))]
 
 
+def _train_speed(ckpt: str, args) -> dict:
+    """ms per training sample (fwd + loss + bwd + AdamW), fp32 vs bf16 autocast, all threads."""
+    from polo.learning.checkpoint import load_checkpoint
+    from polo.learning.system import PoloNetSystem
+
+    torch.set_num_threads(max(args.threads))
+    out = {}
+    g = torch.Generator().manual_seed(0)
+    b, s = args.batch, 192
+    x = torch.rand(b, 15, s, s, generator=g) * 2 - 1
+    y = torch.rand(b, 2, s, s, generator=g)
+    m = torch.rand(b, s, s, generator=g) < 0.02
+    c = torch.rand(b, s, s, generator=g) * 10
+    for prec in ("fp32", "bf16"):
+        net, meta = load_checkpoint(ckpt)
+        system = PoloNetSystem(net=net.train(), model_kwargs=meta["model"],
+                               label_scale=meta["label_scale"], exploit_weight=5.0,
+                               rank_weight=0.1)
+        opt = torch.optim.AdamW(system.parameters(), lr=1e-4)
+        ctx = (torch.autocast("cpu", dtype=torch.bfloat16) if prec == "bf16"
+               else torch.autocast("cpu", enabled=False))
+        ts = []
+        for i in range(args.train_steps + 1):
+            t = time.perf_counter()
+            with ctx:
+                loss = system._step((x, y, m, c), "train")
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            if i:  # the first step warms up oneDNN
+                ts.append(time.perf_counter() - t)
+        out[f"train_ms_per_sample_{prec}"] = statistics.median(ts) / b * 1e3
+        print(f"train {prec}: {out[f'train_ms_per_sample_{prec}']:.1f} ms/sample "
+              f"(batch {b}, {max(args.threads)} threads)", flush=True)
+    out["bf16_train_speedup"] = (out["train_ms_per_sample_fp32"]
+                                 / out["train_ms_per_sample_bf16"])
+    return out
+
+
+def _agreement(ckpt: str, args) -> dict:
+    """Test MAE and regret of one checkpoint in fp32 and bf16 on the same pairs."""
+    import tempfile
+
+    from runners.eval_polonet import EvalPolonetRunner
+
+    out = {}
+    for prec in ("fp32", "bf16"):
+        r = EvalPolonetRunner(data_dir=args.data_dir, output_dir=tempfile.mkdtemp(),
+                              checkpoints={"polonet": ckpt}, max_pairs=args.max_pairs,
+                              precision=prec, num_threads=max(args.threads)).run()
+        row = r["rows"][0]
+        out[f"test_mae_{prec}"] = row["mae"]
+        for k, v in row["regret"].items():
+            out[f"test_regret_median_{prec}_{k.split(',')[0]}"] = v["median"]
+        out["agreement_pairs"] = r["pairs"]
+        print(f"{prec}: test MAE {row['mae']:.4f}, median regret "
+              + ", ".join(f"{k}: {v['median']:.3f}" for k, v in row["regret"].items()),
+              flush=True)
+    return out
+
+
 def main() -> dict:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=10)
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--exact-repeats", type=int, default=1)
+    ap.add_argument("--batch", type=int, default=8)
+    ap.add_argument("--train-steps", type=int, default=4)
+    ap.add_argument("--data-dir", default=None, help="datagen output with a test/ split")
+    ap.add_argument("--max-pairs", type=int, default=200)
     args = ap.parse_args()
+    from polo.learning.precision import bf16_supported
+
+    precisions = ["fp32", "bf16"]
 
     from polo.learning.checkpoint import DEFAULT_CHECKPOINT, save_checkpoint
     from polo.learning.features import navigable_cells, path_cost_from_center
@@ -60,21 +136,31 @@ def main() -> dict:
         ckpt = os.path.join(tempfile.mkdtemp(), "untrained.pt")
         save_checkpoint(ckpt, net=net, model_kwargs=net.config, label_scale=[1.0, 1.0])
 
-    res: dict = {"grid": [15, 192, 192], "candidates": int(len(cand)), "trained": trained}
-    for th in args.threads:
-        scorer = PoloNetScorer(checkpoint=ckpt, num_threads=th)
-        for _ in range(2):
-            _decision(scorer, grid, cand, cost)
-        ts = []
-        for _ in range(args.repeats):
-            t = time.perf_counter()
-            _decision(scorer, grid, cand, cost)
-            ts.append(time.perf_counter() - t)
-        res[f"polonet_decision_s_{th}t"] = statistics.median(ts)
-        res[f"polonet_decision_min_s_{th}t"] = min(ts)
+    res: dict = {"grid": [15, 192, 192], "candidates": int(len(cand)), "trained": trained,
+                 "bf16_native": bf16_supported("cpu")}
+    for prec in precisions:
+        for th in args.threads:
+            scorer = PoloNetScorer(checkpoint=ckpt, num_threads=th, precision=prec)
+            for _ in range(2):
+                _decision(scorer, grid, cand, cost)
+            ts = []
+            for _ in range(args.repeats):
+                t = time.perf_counter()
+                _decision(scorer, grid, cand, cost)
+                ts.append(time.perf_counter() - t)
+            res[f"polonet_decision_s_{prec}_{th}t"] = statistics.median(ts)
+            res[f"polonet_decision_min_s_{prec}_{th}t"] = min(ts)
+            print(f"decision {prec} {th} thread(s): {statistics.median(ts) * 1e3:.1f} ms "
+                  f"(min {min(ts) * 1e3:.1f})", flush=True)
     res["polonet_params"] = int(sum(p.numel() for p in scorer.net.parameters()))
+    for th in args.threads:
+        res[f"bf16_decision_speedup_{th}t"] = (res[f"polonet_decision_s_fp32_{th}t"]
+                                               / res[f"polonet_decision_s_bf16_{th}t"])
     best = min(v for k, v in res.items() if k.startswith("polonet_decision_s_"))
     res["polonet_decision_s"] = best
+    res.update(_train_speed(ckpt, args))
+    if args.data_dir:
+        res.update(_agreement(ckpt, args))
 
     exact = PoloScorer()
     exact.sums(grid, cand[:16])  # compile

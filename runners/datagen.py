@@ -42,6 +42,18 @@ def _fname(episode_id: str) -> str:
     return "".join(c if c.isalnum() or c in "-_." else "_" for c in str(episode_id))
 
 
+def promising_neighbourhood(grid: ScoringGrid, delta: float, radius: float) -> np.ndarray:
+    """bool ``[Y, X]``: cells within ``radius`` metres of a column holding a voxel with
+    ``p >= delta`` (where exploitation lives)."""
+    from scipy import ndimage
+
+    promising = (grid.prob >= delta).any(axis=0)
+    if not promising.any():
+        return promising
+    r = radius / grid.grid.resolution
+    return ndimage.distance_transform_edt(~promising) <= r
+
+
 def scorer_params(scorer) -> dict:
     """The scalar attributes of a scorer (its config), for the index."""
     out = {"class": f"{type(scorer).__module__}.{type(scorer).__qualname__}"}
@@ -66,7 +78,16 @@ class DatagenRunner:
             several episodes per house in a row: a stride spreads the rollouts over more houses).
         snapshot_every: steps between snapshots (the first at step 0).
         max_steps: episode length limit for the rollouts.
-        label_stride: label every ``label_stride``-th navigable cell along y and x (1 = dense).
+        label_stride: label every ``label_stride``-th navigable cell along y and x (1 = dense);
+            used when ``label_cells`` is None.
+        label_cells: label this many navigable cells drawn uniformly per pair (the paper's 150;
+            None = the ``label_stride`` lattice). Sparse labels buy more pairs per CPU second.
+        promising_cells: additionally label up to this many navigable cells within
+            ``promising_radius`` metres of a promising column (a voxel with p >= the scorer's
+            delta), where the exploitation term and hence beta decide the goal.
+        promising_radius: metres (horizontal) around promising columns.
+        agent_cycle: the order in which episodes take agents, as keys of ``agents`` (repeats
+            weight the mix; None = every agent once, in order).
         min_labels: snapshots with fewer labelled cells are skipped.
         size: crop side in cells (192).
         shard, num_shards: this job runs episodes ``i`` with ``i % num_shards == shard``.
@@ -91,6 +112,10 @@ class DatagenRunner:
         snapshot_every: int = 25,
         max_steps: int = 300,
         label_stride: int = 3,
+        label_cells: int | None = None,
+        promising_cells: int = 0,
+        promising_radius: float = 2.0,
+        agent_cycle: list[str] | None = None,
         min_labels: int = 16,
         size: int = 192,
         shard: int = 0,
@@ -110,6 +135,15 @@ class DatagenRunner:
         if not splits:
             raise ConfigError("runner.splits", "no split has any episodes")
         agent_list = list(agents.values()) if isinstance(agents, dict) else list(agents or [])
+        if agent_cycle:
+            if not isinstance(agents, dict):
+                raise ConfigError("runner.agent_cycle", "needs runner.agents as a name -> agent "
+                                  "mapping")
+            unknown = [k for k in agent_cycle if k not in agents]
+            if unknown:
+                raise ConfigError("runner.agent_cycle", f"unknown agent(s) {unknown}; "
+                                  f"runner.agents has {sorted(agents)}")
+            agent_list = [agents[k] for k in agent_cycle]
         if not agent_list:
             raise ConfigError("runner.agents", "need at least one agent to drive the rollouts")
         for a in agent_list:
@@ -123,6 +157,10 @@ class DatagenRunner:
         check_range("runner.max_steps", max_steps, 1)
         check_range("runner.label_stride", label_stride, 1, 32)
         check_range("runner.min_labels", min_labels, 1)
+        if label_cells is not None:
+            check_range("runner.label_cells", label_cells, 1)
+        check_range("runner.promising_cells", promising_cells, 0)
+        check_range("runner.promising_radius", promising_radius, 0)
         check_range("runner.size", size, 16)
         check_range("runner.num_shards", num_shards, 1)
         check_range("runner.shard", shard, 0, num_shards - 1)
@@ -134,6 +172,9 @@ class DatagenRunner:
         self.episode_stride = int(episode_stride)
         self.snapshot_every, self.max_steps = int(snapshot_every), int(max_steps)
         self.label_stride, self.min_labels = int(label_stride), int(min_labels)
+        self.label_cells = None if label_cells is None else int(label_cells)
+        self.promising_cells = int(promising_cells)
+        self.promising_radius = float(promising_radius)
         self.size = int(size)
         self.shard, self.num_shards, self.shard_size = int(shard), int(num_shards), int(shard_size)
         self.progress = progress
@@ -178,6 +219,9 @@ class DatagenRunner:
             "snapshot_every": self.snapshot_every,
             "max_steps": self.max_steps,
             "label_stride": self.label_stride,
+            "label_cells": self.label_cells,
+            "promising_cells": self.promising_cells,
+            "promising_radius": self.promising_radius,
             "scorer": scorer_params(self.scorer),
             "agents": [getattr(a, "name", type(a).__name__) for a in self.agents],
             "code_version": code_version(),
@@ -189,11 +233,33 @@ class DatagenRunner:
         os.replace(tmp, p)
 
     # -- one snapshot ----------------------------------------------------------------------------
+    def label_candidates(self, grid: ScoringGrid, rng: np.random.Generator) -> np.ndarray:
+        """The cells of one pair to label exactly: the ``label_stride`` lattice (random offset),
+        or ``label_cells`` uniform draws; plus up to ``promising_cells`` draws near promising
+        columns."""
+        if self.label_cells is None:
+            s = self.label_stride
+            offset = tuple(int(v) for v in rng.integers(0, s, size=2))
+            cand = navigable_cells(grid, stride=s, offset=offset)
+            nav = None
+        else:
+            nav = navigable_cells(grid)
+            k = min(self.label_cells, len(nav))
+            cand = nav[np.sort(rng.choice(len(nav), size=k, replace=False))] if k else nav
+        if self.promising_cells and len(cand):
+            near = promising_neighbourhood(grid, getattr(self.scorer, "delta", 0.05),
+                                           self.promising_radius)
+            nav = navigable_cells(grid) if nav is None else nav
+            pool = nav[near[nav[:, 0], nav[:, 1]]]
+            if len(pool):
+                k = min(self.promising_cells, len(pool))
+                extra = pool[rng.choice(len(pool), size=k, replace=False)]
+                cand = np.unique(np.vstack([cand, extra]), axis=0)
+        return cand
+
     def make_pair(self, grid: ScoringGrid, rng: np.random.Generator) -> dict | None:
-        """Input, exact labels on the navigable lattice, mask and path cost of one crop."""
-        s = self.label_stride
-        offset = tuple(int(v) for v in rng.integers(0, s, size=2))
-        cand = navigable_cells(grid, stride=s, offset=offset)
+        """Input, exact labels on the chosen cells, mask and path cost of one crop."""
+        cand = self.label_candidates(grid, rng)
         if len(cand) < self.min_labels:
             return None
         explore, exploit = self.scorer.sums(grid, cand)

@@ -35,6 +35,8 @@ import torch
 from polo.errors import ConfigError, DataFileError, PoloError, check_range
 from polo.learning.checkpoint import DEFAULT_CHECKPOINT, load_checkpoint
 from polo.learning.data import open_split
+from polo.learning.precision import autocast
+from polo.learning.precision import resolve as resolve_precision
 from polo.provenance import code_version
 
 log = logging.getLogger(__name__)
@@ -91,6 +93,16 @@ def regret(explore: np.ndarray, exploit: np.ndarray, pred_e: np.ndarray, pred_x:
     return (best - float(exact[pick])) / best
 
 
+def _display_path(path) -> str:
+    """``path`` relative to the working directory when inside it (no machine paths in
+    committed results)."""
+    import os
+
+    p = os.path.abspath(str(path))
+    rel = os.path.relpath(p)
+    return rel if not rel.startswith("..") else p
+
+
 class EvalPolonetRunner:
     """Evaluate POLoNet checkpoints on the test pairs of ``data_dir/<split>``.
 
@@ -103,13 +115,20 @@ class EvalPolonetRunner:
         batch_size: pairs per forward pass.
         max_pairs: evaluate at most this many pairs (None: all).
         device, num_threads: torch settings.
+        precision: ``auto`` / ``bf16`` / ``fp32`` (:mod:`polo.learning.precision`).
+        sample_candidates: the reference row "POLo-R": exact POLo on this many labelled cells
+            drawn uniformly per pair (its decision's regret against the best labelled cell).
+        metrics_path: also write the summary ``metrics.json`` here (test/train pair counts, MAE
+            and median regret per row; e.g. ``docs/results/polonet/metrics.json``).
     """
 
     def __init__(self, *, data_dir: str, output_dir: str,
                  checkpoints: dict[str, str | None] | None = None, split: str = "test",
                  betas: list[float] = (1.0, 3.0, 5.0), lambdas: list[float] = (0.1,),
                  batch_size: int = 8, max_pairs: int | None = None, device: str = "cpu",
-                 num_threads: int | None = None, seed: int = 0, config: dict | None = None):
+                 num_threads: int | None = None, precision: str = "auto",
+                 sample_candidates: int = 150, metrics_path: str | None = None,
+                 seed: int = 0, config: dict | None = None):
         checkpoints = dict(checkpoints) if checkpoints else {"polonet": DEFAULT_CHECKPOINT}
         if not any(checkpoints.values()):
             raise ConfigError("runner.checkpoints", "no row has a checkpoint")
@@ -124,17 +143,23 @@ class EvalPolonetRunner:
         self.checkpoints, self.split = checkpoints, split
         self.betas, self.lambdas = [float(b) for b in betas], [float(v) for v in lambdas]
         self.batch_size, self.max_pairs = int(batch_size), max_pairs
+        check_range("runner.sample_candidates", sample_candidates, 1)
         self.device, self.num_threads, self.seed = device, num_threads, seed
+        self.precision = resolve_precision(precision, torch.device(device).type,
+                                           key="runner.precision")
+        self.sample_candidates = int(sample_candidates)
+        self.metrics_path = metrics_path
         self.config = config or {}
 
     def _predict(self, net, arrays, idx: np.ndarray) -> np.ndarray:
         """Normalised predictions [n, 2, S, S] (float32) of ``net`` on pairs ``idx``."""
         outs = []
-        with torch.inference_mode():
+        dev = torch.device(self.device).type
+        with torch.inference_mode(), autocast(self.precision, dev):
             for s in range(0, len(idx), self.batch_size):
                 x = torch.as_tensor(np.asarray(arrays["inputs"][idx[s:s + self.batch_size]],
                                                dtype=np.float32), device=self.device)
-                outs.append(net(x).clamp_min(0).cpu().numpy())
+                outs.append(net(x).float().clamp_min(0).cpu().numpy())
         return np.concatenate(outs)
 
     def run(self) -> dict:
@@ -174,24 +199,45 @@ class EvalPolonetRunner:
             err = np.abs(pred - norm)
             m = np.broadcast_to(masks[:, None], err.shape)
             e_c = [float(err[:, c][masks].mean()) for c in range(2)]
-            row = {"model": name, "checkpoint": str(path), "status": "ok",
+            has_x = masks & (labels[:, 1] > 0)  # labelled cells that see something promising
+            row = {"model": name, "checkpoint": _display_path(path), "status": "ok",
                    "mae": float(err[m].mean()), "mae_std": float(err[m].std()),
                    "mae_explore": e_c[0], "mae_exploit": e_c[1],
-                   "paper_mae": paper, "regret": {}}
+                   "mae_on_exploitation_cells": float(err.transpose(1, 0, 2, 3)[:, has_x]
+                                                      .mean()) if has_x.any() else None,
+                   "exploitation_cells": int(has_x.sum()),
+                   "paper_mae": paper, "train_pairs": meta.get("info", {}).get("train_pairs"),
+                   "regret": {}}
             # the decision uses raw sums: (e + beta x) mixes the channels at their true scale
             row["regret"] = self._regrets(labels, pred * scale.reshape(1, 2, 1, 1), masks, cost)
             rows.append(row)
         rand = self._regrets(labels, rng.random(labels.shape).astype(np.float32), masks, cost)
+        # POLo-R's decision: exact scores, but only on sample_candidates uniformly drawn cells
+        sampled = np.zeros(labels.shape[:1] + labels.shape[2:], bool)
+        for i in range(len(labels)):
+            cells = np.flatnonzero(masks[i] & np.isfinite(cost[i]))
+            if len(cells):
+                k = min(self.sample_candidates, len(cells))
+                sampled.flat[i * masks[i].size + rng.choice(cells, size=k, replace=False)] = True
+        polo_r = self._regrets(labels, np.where(sampled[:, None], labels, -1.0), masks, cost)
         sens = beta_sensitivity(labels, masks, cost, self.betas, self.lambdas)
         result = {"split": self.split, "pairs": int(len(idx)), "label_scale":
                   None if scale is None else scale.tolist(), "rows": rows,
-                  "random_pick_regret": rand, "exact_beta_sensitivity": sens,
+                  "random_pick_regret": rand, "polo_r_regret": polo_r,
+                  "sample_candidates": self.sample_candidates, "precision": self.precision,
+                  "labelled_cells_per_pair": float(masks.sum((1, 2)).mean()),
+                  "exact_beta_sensitivity": sens,
                   "betas": self.betas, "lambdas": self.lambdas,
                   "seconds": round(time.time() - t0, 1), "code_version": code_version(),
                   "config": self.config}
         self.output_dir.mkdir(parents=True, exist_ok=True)
         (self.output_dir / "polonet_eval.json").write_text(json.dumps(result, indent=1))
         (self.output_dir / "polonet_eval.md").write_text(self.markdown(result))
+        metrics = self.summary_metrics(result)
+        (self.output_dir / "metrics.json").write_text(json.dumps(metrics, indent=1))
+        if self.metrics_path:
+            Path(self.metrics_path).parent.mkdir(parents=True, exist_ok=True)
+            Path(self.metrics_path).write_text(json.dumps(metrics, indent=1) + "\n")
         log.info("\n%s", self.markdown(result))
         return result
 
@@ -211,7 +257,33 @@ class EvalPolonetRunner:
                 v = v[np.isfinite(v)]
                 out[f"beta={beta:g},lambda={lam:g}"] = {
                     "mean": float(v.mean()) if v.size else None,
+                    "median": float(np.median(v)) if v.size else None,
                     "top1": float((v == 0).mean()) if v.size else None, "pairs": int(v.size)}
+        return out
+
+    @staticmethod
+    def summary_metrics(result: dict) -> dict:
+        """The compact summary (``metrics.json``): pair counts, MAE per row, median regret per
+        row and beta (first lambda), for the POLoNet rows and the POLo-R reference."""
+        lam = result["lambdas"][0]
+        keys = {f"{b:g}": f"beta={b:g},lambda={lam:g}" for b in result["betas"]}
+        ok = [r for r in result["rows"] if r.get("status") == "ok"]
+        row_key = {v[0]: k for k, v in PAPER_ROWS.items()}
+        out = {"test_pairs": result["pairs"],
+               "train_pairs": next((r["train_pairs"] for r in ok if r.get("train_pairs")), None),
+               "labelled_cells_per_pair": round(result["labelled_cells_per_pair"], 1),
+               "lambda": lam, "precision": result["precision"],
+               "mae": {row_key.get(r["model"], r["model"]): r["mae"] for r in ok},
+               "mae_on_exploitation_cells": {row_key.get(r["model"], r["model"]):
+                                             r["mae_on_exploitation_cells"] for r in ok},
+               "regret_median": {}, "regret_mean": {}}
+        named = [(row_key.get(r["model"], r["model"]), r["regret"]) for r in ok]
+        named += [(f"polo_r_{result['sample_candidates']}", result["polo_r_regret"]),
+                  ("random", result["random_pick_regret"])]
+        for name, reg in named:
+            out["regret_median"][name] = {b: reg[k]["median"] for b, k in keys.items()}
+            out["regret_mean"][name] = {b: reg[k]["mean"] for b, k in keys.items()}
+        out["code_version"] = result["code_version"]
         return out
 
     @staticmethod
@@ -221,8 +293,9 @@ class EvalPolonetRunner:
                  "MAE over labelled cells in normalised label units (labels / label_scale "
                  f"{result['label_scale']}; the paper's numbers use its own scale: compare "
                  "ratios between rows). Regret = (exact max - exact score at the model's "
-                 "argmax) / exact max, mean over pairs; in parentheses: share of pairs where "
-                 "the model picks the exact argmax.", "",
+                 "argmax) / exact max over a pair's labelled reachable cells: median / mean over "
+                 "pairs; in parentheses: share of pairs where the model picks the exact "
+                 "argmax.", "",
                  "| model | MAE (both) | MAE explore | MAE exploit | paper MAE | "
                  + " | ".join(f"regret {k}" for k in keys) + " |",
                  "|" + " --- |" * (5 + len(keys))]
@@ -234,15 +307,20 @@ class EvalPolonetRunner:
             if r.get("status") != "ok":
                 lines.append(f"| {r['model']} | {r['status']} |" + " |" * (4 + len(keys)))
                 continue
-            regs = " | ".join(f"{fmt(r['regret'][k]['mean'], 3)} "
+            regs = " | ".join(f"{fmt(r['regret'][k]['median'], 3)} / "
+                              f"{fmt(r['regret'][k]['mean'], 3)} "
                               f"({fmt(r['regret'][k]['top1'], 2)})" for k in keys)
             lines.append(f"| {r['model']} | {r['mae']:.4f} +- {r['mae_std']:.4f} | "
                          f"{r['mae_explore']:.4f} | {r['mae_exploit']:.4f} | "
                          f"{fmt(r['paper_mae'])} | {regs} |")
-        rr = result["random_pick_regret"]
-        lines.append("| random pick (reference) | - | - | - | - | "
-                     + " | ".join(f"{fmt(rr[k]['mean'], 3)} ({fmt(rr[k]['top1'], 2)})"
-                                  for k in keys) + " |")
+        for label, rr in ((f"exact POLo on {result.get('sample_candidates', 150)} random "
+                           "cells (POLo-R, reference)", result.get("polo_r_regret")),
+                          ("random pick (reference)", result["random_pick_regret"])):
+            if rr:
+                lines.append(f"| {label} | - | - | - | - | "
+                             + " | ".join(f"{fmt(rr[k]['median'], 3)} / "
+                                          f"{fmt(rr[k]['mean'], 3)} ({fmt(rr[k]['top1'], 2)})"
+                                          for k in keys) + " |")
         sens = result.get("exact_beta_sensitivity") or {}
         if sens:
             b0 = result["betas"][0]

@@ -18,7 +18,8 @@ from pathlib import Path
 import torch
 
 from polo.errors import ConfigError, check_choice, check_range
-from polo.learning.checkpoint import save_checkpoint
+from polo.learning.checkpoint import load_checkpoint, save_checkpoint
+from polo.learning.precision import lightning_precision
 from polo.learning.system import PoloNetSystem
 from polo.provenance import code_version
 
@@ -52,8 +53,17 @@ class TrainRunner:
         output_dir: run directory (checkpoints, logs, export).
         max_epochs, max_steps, max_time_min: stop at whichever comes first (None/-1: unused).
         lr, weight_decay, warmup_steps: optimiser (cosine decay over the run's steps).
-        accelerator, devices, strategy, num_nodes, precision: Lightning Trainer settings.
+        accelerator, devices, strategy, num_nodes: Lightning Trainer settings.
+        precision: ``auto`` (bf16 autocast where the device runs bf16 natively, else fp32),
+            ``bf16``, ``fp32``, or any Lightning precision string (``16-mixed``, ...).
         num_threads: torch CPU threads (None: torch's default).
+        exploit_weight, rank_weight, betas, lambda_, tau: the loss (:mod:`polo.learning.system`):
+            L1 weight of the exploitation channel, weight of the listwise decision loss, and the
+            betas / path-cost decay / temperature it (and the validation regret) uses.
+        monitor: the validation metric that selects the exported checkpoint (``val/regret``:
+            mean decision regret over ``betas``; ``val/mae``).
+        init_checkpoint: start from the weights of this ``polonet-v1`` file (same architecture;
+            e.g. the shipped model) instead of a random initialisation (None).
         export_path: also copy the exported checkpoint here (None: only the run dir).
         resume: continue from ``last.ckpt`` when the run dir has one.
         fast_dev_run: one batch of train/val (smoke test).
@@ -76,10 +86,17 @@ class TrainRunner:
         devices: int | str = 1,
         strategy: str = "auto",
         num_nodes: int = 1,
-        precision: str = "32-true",
+        precision: str = "auto",
         num_threads: int | None = None,
         check_val_every_n_epoch: int = 1,
         log_every_n_steps: int = 10,
+        exploit_weight: float = 1.0,
+        rank_weight: float = 0.0,
+        betas: tuple[float, ...] = (1.0, 3.0, 5.0),
+        lambda_: float = 0.1,
+        tau: float = 0.05,
+        monitor: str = "val/regret",
+        init_checkpoint: str | None = None,
         export_path: str | None = None,
         resume: bool = True,
         fast_dev_run: bool = False,
@@ -105,9 +122,17 @@ class TrainRunner:
         self.max_epochs, self.max_steps, self.max_time_min = max_epochs, max_steps, max_time_min
         self.lr, self.weight_decay, self.warmup_steps = lr, weight_decay, warmup_steps
         self.accelerator, self.devices, self.strategy = accelerator, devices, strategy
-        self.num_nodes, self.precision, self.num_threads = num_nodes, precision, num_threads
+        self.num_nodes, self.num_threads = num_nodes, num_threads
+        self.precision = lightning_precision(str(precision), accelerator)
         self.check_val_every_n_epoch = check_val_every_n_epoch
         self.log_every_n_steps = log_every_n_steps
+        check_choice("runner.monitor", monitor, ("val/regret", "val/mae", "val/rank"))
+        self.loss_kwargs = {"exploit_weight": float(exploit_weight),
+                            "rank_weight": float(rank_weight),
+                            "betas": [float(b) for b in betas], "lambda_": float(lambda_),
+                            "tau": float(tau)}
+        self.monitor = monitor
+        self.init_checkpoint = init_checkpoint
         self.export_path = export_path
         self.resume, self.fast_dev_run, self.progress = resume, fast_dev_run, progress
         self.seed = seed
@@ -132,10 +157,19 @@ class TrainRunner:
         system = PoloNetSystem(net=self.net, model_kwargs=self.model_kwargs,
                                label_scale=self.data.label_scale, lr=self.lr,
                                weight_decay=self.weight_decay, warmup_steps=self.warmup_steps,
-                               total_steps=self._total_steps())
+                               total_steps=self._total_steps(), **self.loss_kwargs)
         ckpt_dir = self.output_dir / "checkpoints"
+        if self.init_checkpoint and not (ckpt_dir / "last.ckpt").exists():
+            init, meta = load_checkpoint(self.init_checkpoint)
+            if dict(meta["model"]) != self.model_kwargs:
+                raise ConfigError("runner.init_checkpoint", f"{self.init_checkpoint} holds a "
+                                  f"different network ({meta['model']}) than model= "
+                                  f"({self.model_kwargs})")
+            system.net.load_state_dict(init.state_dict())
+            log.info("initialised from %s", self.init_checkpoint)
         best_cb = ModelCheckpoint(dirpath=ckpt_dir, filename="best-{epoch:03d}",
-                                  monitor="val/mae", mode="min", save_top_k=1, save_last=True)
+                                  monitor=self.monitor, mode="min", save_top_k=1,
+                                  save_last=True)
         lg = False if self.fast_dev_run else lightning_logger(self.logger, self.output_dir)
         max_time = ({"minutes": float(self.max_time_min)} if self.max_time_min else None)
         trainer = L.Trainer(
@@ -163,12 +197,14 @@ class TrainRunner:
         metrics = {k: float(v) for k, v in trainer.callback_metrics.items()
                    if k.startswith(("val/", "train/"))}
         if best_cb.best_model_score is not None:
-            metrics["val/mae_best"] = float(best_cb.best_model_score)
+            metrics[f"{self.monitor}_best"] = float(best_cb.best_model_score)
         info = {"data_dir": str(self.data.data_dir),
                 "train_pairs": len(self.data.splits["train"]),
                 "val_pairs": len(self.data.splits["val"]),
                 "epochs": int(trainer.current_epoch), "global_step": int(trainer.global_step),
                 "fit_seconds_this_session": round(wall, 1), "augment": self.data.augment,
+                "precision": self.precision, "monitor": self.monitor,
+                "init_checkpoint": self.init_checkpoint, **self.loss_kwargs,
                 "config": self.config}
         out = save_checkpoint(self.output_dir / "polonet.pt", net=system.net,
                               model_kwargs=self.model_kwargs, label_scale=self.data.label_scale,

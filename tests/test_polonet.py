@@ -33,13 +33,7 @@ HAVE_STACK = HAVE_SCORER and _have("polo.sim.mujoco_sim", "polo.mapping.voxel_ma
                                    "polo.perception.detector", "polo.agents.map_agent")
 
 
-@pytest.fixture(autouse=True)
-def _one_torch_thread():
-    """Tiny tensors on a shared 2-core machine: extra OpenMP threads only spin (10-60x slower)."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def _grid(size: int = 64, seed: int = 0) -> ScoringGrid:
@@ -225,7 +219,7 @@ def test_datagen_train_eval_end_to_end(tmp_path):
 
     data = tmp_path / "data"
     common = ["runner.max_steps=12", "runner.snapshot_every=6", "runner.label_stride=6",
-              "runner.progress=false", "runner.min_labels=1"]
+              "runner.label_cells=null", "runner.progress=false", "runner.min_labels=1"]
     cfg = _compose(["runner=datagen", f"runner.output_dir={data}",
                     "runner.splits={train: 2, val: 0, test: 1}", *common], tmp_path / "dg")
     runner = instantiate(cfg.runner, _convert_="partial")
@@ -254,6 +248,16 @@ def test_datagen_train_eval_end_to_end(tmp_path):
     out = instantiate(cfg.runner, _convert_="partial").run()
     net, meta = load_checkpoint(out["checkpoint"])
     assert meta["model"]["base_channels"] == 4 and (tmp_path / "exp.pt").exists()
+    # a second run starts from those weights (the decision loss on, bf16 where native)
+    cfg = _compose(["runner=train", f"data.data_dir={data}", "model.base_channels=4",
+                    "data.batch_size=2", "runner.fast_dev_run=true", "runner.progress=false",
+                    "runner.num_threads=1", f"runner.init_checkpoint={out['checkpoint']}",
+                    "runner.rank_weight=1.0"], tmp_path / "train2")
+    assert instantiate(cfg.runner, _convert_="partial").run()["checkpoint"]
+    cfg = _compose(["runner=train", f"data.data_dir={data}", "runner.fast_dev_run=true",
+                    f"runner.init_checkpoint={out['checkpoint']}"], tmp_path / "train3")
+    with pytest.raises(ConfigError, match="init_checkpoint"):  # base 12 vs the file's 4
+        instantiate(cfg.runner, _convert_="partial").run()
 
     cfg = _compose(["runner=eval_polonet", f"runner.data_dir={data}",
                     f"runner.checkpoints.polonet={out['checkpoint']}"], tmp_path / "ev")

@@ -24,10 +24,18 @@ accelerator: cpu           # cpu | gpu | auto
 devices: 1                 # >1 with strategy=ddp for several GPUs
 strategy: auto             # auto | ddp | ddp_find_unused_parameters_false | ...
 num_nodes: 1
-precision: 32-true         # 16-mixed / bf16-mixed on GPUs
+precision: auto            # auto = bf16-mixed where the CPU/GPU runs bf16 natively (AVX-512 BF16 /
+                           # AMX), else 32-true | bf16 | fp32 | any Lightning precision string
 num_threads: null          # torch CPU threads; null = torch's default
 check_val_every_n_epoch: 1
 log_every_n_steps: 10
+exploit_weight: 5.0        # L1 weight of the exploitation channel (the authors scaled that target x5)
+rank_weight: 0.1           # weight of the listwise decision loss (0 = masked L1 only)
+betas: [1.0, 3.0, 5.0]     # betas of the decision loss and of the validation regret
+lambda_: 0.1               # path-cost decay of the decision loss and regret, 1/m (= agent.lambda_)
+tau: 0.05                  # decision-loss softmax temperature, in units of the pair's best score
+monitor: val/regret        # checkpoint selection: val/regret (mean over betas) | val/mae
+init_checkpoint: null      # start from these polonet-v1 weights (e.g. the shipped model)
 export_path: null          # also write the exported checkpoint here (e.g. polo/assets/polonet/polonet.pt)
 resume: true               # continue from checkpoints/last.ckpt when present
 fast_dev_run: false

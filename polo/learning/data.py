@@ -108,7 +108,9 @@ def compute_label_scale(labels: np.ndarray, masks: np.ndarray, indices: np.ndarr
 
 
 class PolonetPairs(Dataset):
-    """Pairs of one split: ``(input [15,S,S], normalised label [2,S,S], mask [S,S])``."""
+    """Pairs of one split: ``(input [15,S,S], normalised label [2,S,S], mask [S,S],
+    path cost [S,S])`` (path cost in metres from the crop centre, inf where unreachable; it
+    feeds the decision loss and the validation regret, not the network)."""
 
     def __init__(self, arrays: dict[str, np.ndarray], indices: np.ndarray,
                  label_scale: list[float], *, augment: bool = False, max_shift: int = 8,
@@ -124,13 +126,14 @@ class PolonetPairs(Dataset):
         j = int(self.indices[i])
         pair = {"input": np.asarray(self.arrays["inputs"][j], dtype=np.float32),
                 "label": np.asarray(self.arrays["labels"][j], dtype=np.float32) / self.scale,
-                "mask": np.array(self.arrays["masks"][j])}
+                "mask": np.array(self.arrays["masks"][j]),
+                "path_cost": np.asarray(self.arrays["path_cost"][j], dtype=np.float32)}
         if self.augment:
             # torch's generator is seeded per worker by Lightning/PyTorch -> reproducible runs
             rng = np.random.default_rng(int(torch.randint(0, 2**62, (1,)).item()))
             pair = augment_pair(pair, rng, max_shift=self.max_shift, rotations=self.rotations)
         return (torch.from_numpy(pair["input"]), torch.from_numpy(pair["label"]),
-                torch.from_numpy(pair["mask"]))
+                torch.from_numpy(pair["mask"]), torch.from_numpy(pair["path_cost"]))
 
 
 class PoloNetDataModule(L.LightningDataModule):

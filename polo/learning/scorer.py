@@ -13,6 +13,8 @@ import torch
 from polo.errors import check_choice, check_range
 from polo.learning.checkpoint import DEFAULT_CHECKPOINT, load_checkpoint
 from polo.learning.features import polonet_input
+from polo.learning.precision import autocast
+from polo.learning.precision import resolve as resolve_precision
 from polo.scoring.polo import combine_sums
 from polo.types import ScoringGrid
 
@@ -26,18 +28,21 @@ class PoloNetScorer:
         device: torch device ("cpu", "cuda", ...).
         num_threads: torch intra-op threads to use (None: leave torch's setting alone). Note it
             is a process-wide torch setting.
+        precision: ``auto`` (bf16 autocast where the device runs bf16 natively, else fp32),
+            ``bf16`` or ``fp32`` (:mod:`polo.learning.precision`).
     """
 
     name = "polonet"
 
     def __init__(self, *, checkpoint: str | None = DEFAULT_CHECKPOINT, device: str = "cpu",
-                 num_threads: int | None = None):
+                 num_threads: int | None = None, precision: str = "auto"):
         check_choice("scorer.device", str(device).split(":")[0], ("cpu", "cuda", "mps"))
         if num_threads is not None:
             check_range("scorer.num_threads", num_threads, 1)
             torch.set_num_threads(int(num_threads))
         self.checkpoint = str(checkpoint or DEFAULT_CHECKPOINT)
         self.device = torch.device(device)
+        self.precision = resolve_precision(precision, self.device.type, key="scorer.precision")
         self.net, meta = load_checkpoint(self.checkpoint, device=str(self.device))
         self.meta = {k: v for k, v in meta.items() if k != "state_dict"}
         self.label_scale = np.asarray(meta["label_scale"], dtype=np.float32)
@@ -56,9 +61,9 @@ class PoloNetScorer:
         ph, pw = (-h) % d, (-w) % d
         if ph or pw:
             x = torch.nn.functional.pad(x, (0, pw, 0, ph), value=0.0)
-        with torch.inference_mode():
-            out = self.net(x)[..., :h, :w]
-            return (out.clamp_min(0.0) * self._scale_t).float()
+        with torch.inference_mode(), autocast(self.precision, self.device.type):
+            out = self.net(x)[..., :h, :w].float()
+        return out.clamp_min(0.0) * self._scale_t
 
     def dense(self, grid: ScoringGrid) -> np.ndarray:
         """float32 ``(2, Y, X)``: predicted exploration and exploitation sums at every cell."""

@@ -1,18 +1,31 @@
 """The POLoNet training system (LightningModule); the network itself is :class:`PoloUNet`.
 
-Loss: masked L1 on the labelled cells, in normalised label units, averaged over both channels.
-L1 rather than L2 because the POLo sums are heavy-tailed (a cell next to a high-probability voxel
-has a huge f = p/d term): L2 would spend the capacity on those few cells, while agents need the
-*ranking* right everywhere; it is also the paper's loss and the metric we report (MAE).
+Loss, in normalised label units:
+
+* masked L1 on the labelled cells, the exploitation channel weighted ``exploit_weight`` times
+  (the authors scaled that target x5): L1 rather than L2 because the POLo sums are heavy-tailed
+  (a cell next to a high-probability voxel has a huge p/d term); it is also the paper's loss and
+  the metric we report (MAE);
+* plus ``rank_weight`` x a listwise *decision* loss: what an agent does with the two channels is
+  ``argmax (e + beta x) exp(-lambda d)`` over its candidates, so for each beta in ``betas`` the
+  predicted and exact scores of a pair's labelled, reachable cells (``d`` = the pair's stored path
+  cost) are divided by the exact maximum and compared as softmax distributions at temperature
+  ``tau`` (KL divergence; ListNet). A small ``tau`` concentrates it on the cells within a few
+  percent of the best, which is where the decision regret is made.
+
+Validation logs MAE and the decision regret ``(max exact - exact at the predicted argmax) / max
+exact`` per beta; checkpoints are selected by the mean regret over ``betas`` (``val/regret``).
 """
 
 from __future__ import annotations
+
+import math
 
 import lightning as L
 import torch
 from torch import nn
 
-from polo.errors import check_range
+from polo.errors import ConfigError, check_range
 
 
 def masked_l1(pred: torch.Tensor, label: torch.Tensor, mask: torch.Tensor
@@ -25,6 +38,47 @@ def masked_l1(pred: torch.Tensor, label: torch.Tensor, mask: torch.Tensor
     return per_channel.mean(), per_channel
 
 
+def combined_scores(y: torch.Tensor, cost: torch.Tensor, weight: float, lambda_: float
+                    ) -> torch.Tensor:
+    """``(e + weight x) exp(-lambda_ d)`` per cell: ``y`` [B,2,H,W], ``cost`` [B,H,W] -> [B,H,W]."""
+    decay = torch.exp(-lambda_ * torch.nan_to_num(cost, posinf=1e4).clamp(0, 1e4))
+    return (y[:, 0] + weight * y[:, 1]) * decay
+
+
+def decision_terms(pred: torch.Tensor, label: torch.Tensor, mask: torch.Tensor,
+                   cost: torch.Tensor, *, label_scale: torch.Tensor, betas, lambda_: float,
+                   tau: float) -> tuple[torch.Tensor, dict[float, torch.Tensor]]:
+    """Listwise decision loss (mean over betas and pairs) and per-beta regret [B] (nan for pairs
+    with fewer than two reachable labelled cells or no positive exact score)."""
+    B = pred.shape[0]
+    valid = (mask & torch.isfinite(cost)).reshape(B, -1)
+    usable = valid.sum(1) >= 2
+    losses, regrets = [], {}
+    # the sums mix at their true scale: e + beta x in units of the exploration scale
+    ratio = float(label_scale[1] / label_scale[0])
+    for beta in betas:
+        w = float(beta) * ratio
+        t = combined_scores(label.float(), cost.float(), w, lambda_).reshape(B, -1)
+        p = combined_scores(pred.float(), cost.float(), w, lambda_).reshape(B, -1)
+        neg = torch.finfo(t.dtype).min
+        t_m = torch.where(valid, t, torch.full_like(t, neg))
+        best = t_m.amax(1)
+        ok = usable & (best > 0)
+        norm = torch.where(ok, best, torch.ones_like(best)).unsqueeze(1)
+        pick = torch.where(valid, p, torch.full_like(p, neg)).argmax(1)
+        got = t.gather(1, pick[:, None])[:, 0]
+        reg = torch.where(ok, (best - got) / norm[:, 0], torch.full_like(best, float("nan")))
+        regrets[float(beta)] = reg.detach()
+        if ok.any():
+            tl = torch.where(valid, t / norm / tau, torch.full_like(t, -1e4))
+            pl = torch.where(valid, p / norm / tau, torch.full_like(p, -1e4))
+            target = torch.softmax(tl, 1)
+            kl = (target * (torch.log_softmax(tl, 1) - torch.log_softmax(pl, 1))).sum(1)
+            losses.append(kl[ok].mean())
+    loss = torch.stack(losses).mean() if losses else pred.sum() * 0.0
+    return loss, regrets
+
+
 class PoloNetSystem(L.LightningModule):
     """Trains ``net`` to predict normalised POLo sums.
 
@@ -35,34 +89,73 @@ class PoloNetSystem(L.LightningModule):
         lr, weight_decay: AdamW.
         warmup_steps: linear warm-up, then cosine decay to ``lr * min_lr_ratio`` by
             ``total_steps`` (0: constant learning rate after warm-up).
+        exploit_weight: L1 weight of the exploitation channel (the exploration channel's is 1).
+        rank_weight: weight of the listwise decision loss (0 = L1 only).
+        betas, lambda_, tau: the decision loss's and validation regret's betas, path-cost decay
+            (1/m, as ``agent.lambda_``) and softmax temperature (relative score units).
     """
 
     def __init__(self, *, net: nn.Module, model_kwargs: dict, label_scale: list[float],
                  lr: float = 2e-3, weight_decay: float = 1e-4, warmup_steps: int = 50,
-                 total_steps: int = 0, min_lr_ratio: float = 0.05):
+                 total_steps: int = 0, min_lr_ratio: float = 0.05, exploit_weight: float = 1.0,
+                 rank_weight: float = 0.0, betas=(1.0, 3.0, 5.0), lambda_: float = 0.1,
+                 tau: float = 0.05):
         super().__init__()
         check_range("system.lr", lr, 0, lo_open=True)
         check_range("system.weight_decay", weight_decay, 0)
         check_range("system.warmup_steps", warmup_steps, 0)
         check_range("system.total_steps", total_steps, 0)
+        check_range("runner.exploit_weight", exploit_weight, 0)
+        check_range("runner.rank_weight", rank_weight, 0)
+        check_range("runner.lambda_", lambda_, 0)
+        check_range("runner.tau", tau, 0, lo_open=True)
+        betas = [float(b) for b in betas]
+        if not betas:
+            raise ConfigError("runner.betas", "need at least one beta")
+        for b in betas:
+            check_range("runner.betas", b, 0)
         self.save_hyperparameters(ignore=["net"])
         self.net = net
+        self.betas = betas
         self.register_buffer("label_scale", torch.tensor(label_scale, dtype=torch.float32))
+        self.register_buffer("channel_weight", torch.tensor([1.0, float(exploit_weight)]))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.net(x)
 
     def _step(self, batch, stage: str) -> torch.Tensor:
-        x, y, m = batch
-        pred = self.net(x)
-        loss, per_channel = masked_l1(pred, y, m)
+        x, y, m, cost = batch
+        pred = self.net(x).float()
+        mae, per_channel = masked_l1(pred, y, m)
+        w = self.channel_weight
+        l1 = (per_channel * w).sum() / w.sum()
+        hp = self.hparams
+        need_rank = hp.rank_weight > 0 or stage != "train"
+        rank, regrets = (decision_terms(pred, y, m, cost, label_scale=self.label_scale,
+                                        betas=self.betas, lambda_=hp.lambda_, tau=hp.tau)
+                         if need_rank else (pred.sum() * 0.0, {}))
+        loss = l1 + hp.rank_weight * rank
         bs = x.shape[0]
         if stage == "train":
             self.log("train/loss", loss, prog_bar=True, batch_size=bs)
+            self.log("train/l1", l1, batch_size=bs)
+            if hp.rank_weight > 0:
+                self.log("train/rank", rank, batch_size=bs)
         else:
-            self.log(f"{stage}/mae", loss, prog_bar=True, batch_size=bs, sync_dist=True)
+            self.log(f"{stage}/mae", mae, prog_bar=True, batch_size=bs, sync_dist=True)
             self.log(f"{stage}/mae_explore", per_channel[0], batch_size=bs, sync_dist=True)
             self.log(f"{stage}/mae_exploit", per_channel[1], batch_size=bs, sync_dist=True)
+            self.log(f"{stage}/rank", rank, batch_size=bs, sync_dist=True)
+            means = []
+            for b, r in regrets.items():
+                r = r[torch.isfinite(r)]
+                if r.numel():
+                    self.log(f"{stage}/regret_b{b:g}", r.mean(), batch_size=int(r.numel()),
+                             sync_dist=True)
+                    means.append(r.mean())
+            if means:
+                self.log(f"{stage}/regret", torch.stack(means).mean(), prog_bar=True,
+                         batch_size=bs, sync_dist=True)
         return loss
 
     def training_step(self, batch, batch_idx: int) -> torch.Tensor:
@@ -85,7 +178,7 @@ class PoloNetSystem(L.LightningModule):
             if total <= warm:
                 return 1.0
             t = min(1.0, (step - warm) / max(1, total - warm))
-            return floor + (1 - floor) * 0.5 * (1 + torch.cos(torch.tensor(t * torch.pi)).item())
+            return floor + (1 - floor) * 0.5 * (1 + math.cos(t * math.pi))
 
         sched = torch.optim.lr_scheduler.LambdaLR(opt, factor)
         return {"optimizer": opt, "lr_scheduler": {"scheduler": sched, "interval": "step"}}
