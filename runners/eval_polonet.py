@@ -37,7 +37,7 @@ from polo.learning.checkpoint import DEFAULT_CHECKPOINT, load_checkpoint
 from polo.learning.data import open_split
 from polo.learning.precision import autocast
 from polo.learning.precision import resolve as resolve_precision
-from polo.provenance import code_version
+from polo.provenance import code_version, display_path, strip_cwd
 
 log = logging.getLogger(__name__)
 
@@ -91,16 +91,6 @@ def regret(explore: np.ndarray, exploit: np.ndarray, pred_e: np.ndarray, pred_x:
         return float("nan")
     pick = int(np.argmax((pred_e + beta * pred_x) * decay))
     return (best - float(exact[pick])) / best
-
-
-def _display_path(path) -> str:
-    """``path`` relative to the working directory when inside it (no machine paths in
-    committed results)."""
-    import os
-
-    p = os.path.abspath(str(path))
-    rel = os.path.relpath(p)
-    return rel if not rel.startswith("..") else p
 
 
 class EvalPolonetRunner:
@@ -200,7 +190,7 @@ class EvalPolonetRunner:
             m = np.broadcast_to(masks[:, None], err.shape)
             e_c = [float(err[:, c][masks].mean()) for c in range(2)]
             has_x = masks & (labels[:, 1] > 0)  # labelled cells that see something promising
-            row = {"model": name, "checkpoint": _display_path(path), "status": "ok",
+            row = {"model": name, "checkpoint": display_path(path), "status": "ok",
                    "mae": float(err[m].mean()), "mae_std": float(err[m].std()),
                    "mae_explore": e_c[0], "mae_exploit": e_c[1],
                    "mae_on_exploitation_cells": float(err.transpose(1, 0, 2, 3)[:, has_x]
@@ -229,7 +219,7 @@ class EvalPolonetRunner:
                   "exact_beta_sensitivity": sens,
                   "betas": self.betas, "lambdas": self.lambdas,
                   "seconds": round(time.time() - t0, 1), "code_version": code_version(),
-                  "config": self.config}
+                  "config": strip_cwd(self.config)}
         self.output_dir.mkdir(parents=True, exist_ok=True)
         (self.output_dir / "polonet_eval.json").write_text(json.dumps(result, indent=1))
         (self.output_dir / "polonet_eval.md").write_text(self.markdown(result))

@@ -16,12 +16,13 @@ import time
 from pathlib import Path
 
 import torch
+from lightning.pytorch.callbacks import Callback
 
 from polo.errors import ConfigError, check_choice, check_range
 from polo.learning.checkpoint import load_checkpoint, save_checkpoint
 from polo.learning.precision import lightning_precision
 from polo.learning.system import PoloNetSystem
-from polo.provenance import code_version
+from polo.provenance import code_version, display_path, strip_cwd
 
 log = logging.getLogger(__name__)
 
@@ -41,6 +42,24 @@ def lightning_logger(logger, output_dir: Path):
                   if getattr(logger, k, None) is not None}
             return make(str(output_dir), job_type="train", name=output_dir.name[:120], **kw)
     return CSVLogger(str(output_dir), name="lightning_logs")
+
+
+class _EpochExport(Callback):
+    """Export the weights at the end of every validation epoch (rank 0) with its val metrics."""
+
+    def __init__(self, out_dir: Path, model_kwargs: dict, label_scale):
+        self.out_dir, self.model_kwargs, self.label_scale = out_dir, model_kwargs, label_scale
+
+    def on_validation_end(self, trainer, pl_module):
+        if trainer.sanity_checking or not trainer.is_global_zero:
+            return
+        metrics = {k: float(v) for k, v in trainer.callback_metrics.items()
+                   if k.startswith("val/")}
+        save_checkpoint(self.out_dir / f"epoch-{trainer.current_epoch:03d}.pt",
+                        net=pl_module.net, model_kwargs=self.model_kwargs,
+                        label_scale=self.label_scale, metrics=metrics,
+                        info={"epoch": int(trainer.current_epoch),
+                              "global_step": int(trainer.global_step)})
 
 
 class TrainRunner:
@@ -65,6 +84,8 @@ class TrainRunner:
         init_checkpoint: start from the weights of this ``polonet-v1`` file (same architecture;
             e.g. the shipped model) instead of a random initialisation (None).
         export_path: also copy the exported checkpoint here (None: only the run dir).
+        export_epochs: also export every epoch's weights to ``<output_dir>/epochs/epoch-NNN.pt``
+            (small ``polonet-v1`` files: the MAE / regret-vs-epochs curve evaluates them).
         resume: continue from ``last.ckpt`` when the run dir has one.
         fast_dev_run: one batch of train/val (smoke test).
     """
@@ -98,6 +119,7 @@ class TrainRunner:
         monitor: str = "val/regret",
         init_checkpoint: str | None = None,
         export_path: str | None = None,
+        export_epochs: bool = True,
         resume: bool = True,
         fast_dev_run: bool = False,
         progress: bool = True,
@@ -134,6 +156,7 @@ class TrainRunner:
         self.monitor = monitor
         self.init_checkpoint = init_checkpoint
         self.export_path = export_path
+        self.export_epochs = bool(export_epochs)
         self.resume, self.fast_dev_run, self.progress = resume, fast_dev_run, progress
         self.seed = seed
         self.config = config or {}
@@ -171,12 +194,16 @@ class TrainRunner:
                                   monitor=self.monitor, mode="min", save_top_k=1,
                                   save_last=True)
         lg = False if self.fast_dev_run else lightning_logger(self.logger, self.output_dir)
+        callbacks = [best_cb] + ([LearningRateMonitor("step")] if lg else [])
+        if self.export_epochs and not self.fast_dev_run:
+            callbacks.append(_EpochExport(self.output_dir / "epochs", self.model_kwargs,
+                                          self.data.label_scale))
         max_time = ({"minutes": float(self.max_time_min)} if self.max_time_min else None)
         trainer = L.Trainer(
             accelerator=self.accelerator, devices=self.devices, strategy=self.strategy,
             num_nodes=self.num_nodes, precision=self.precision, max_epochs=self.max_epochs,
             max_steps=self.max_steps, max_time=max_time, default_root_dir=str(self.output_dir),
-            callbacks=[best_cb] + ([LearningRateMonitor("step")] if lg else []), logger=lg,
+            callbacks=callbacks, logger=lg,
             log_every_n_steps=self.log_every_n_steps,
             check_val_every_n_epoch=self.check_val_every_n_epoch,
             fast_dev_run=self.fast_dev_run, enable_progress_bar=self.progress,
@@ -198,14 +225,15 @@ class TrainRunner:
                    if k.startswith(("val/", "train/"))}
         if best_cb.best_model_score is not None:
             metrics[f"{self.monitor}_best"] = float(best_cb.best_model_score)
-        info = {"data_dir": str(self.data.data_dir),
+        info = {"data_dir": display_path(self.data.data_dir),
                 "train_pairs": len(self.data.splits["train"]),
                 "val_pairs": len(self.data.splits["val"]),
                 "epochs": int(trainer.current_epoch), "global_step": int(trainer.global_step),
                 "fit_seconds_this_session": round(wall, 1), "augment": self.data.augment,
                 "precision": self.precision, "monitor": self.monitor,
-                "init_checkpoint": self.init_checkpoint, **self.loss_kwargs,
-                "config": self.config}
+                "init_checkpoint": (display_path(self.init_checkpoint)
+                                    if self.init_checkpoint else None), **self.loss_kwargs,
+                "config": strip_cwd(self.config)}
         out = save_checkpoint(self.output_dir / "polonet.pt", net=system.net,
                               model_kwargs=self.model_kwargs, label_scale=self.data.label_scale,
                               metrics=metrics, info=info)

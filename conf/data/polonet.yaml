@@ -8,5 +8,6 @@ max_shift: 8            # largest random translation, cells (0.8 m)
 val_fraction: 0.1       # only when data_dir/val is missing: held-out fraction of train houses
 label_scale: null       # null = per-channel 0.995 quantile of the train labels (stored in ckpt)
 scale_quantile: 0.995
+train_pairs: null      # train on this many pairs only (whole episodes, nested subsets; null = all)
 cache_dir: null         # uncompressed memmap caches; null = <data_dir>/<split>/cache
 seed: ${seed}

@@ -36,7 +36,8 @@ lambda_: 0.1               # path-cost decay of the decision loss and regret, 1/
 tau: 0.05                  # decision-loss softmax temperature, in units of the pair's best score
 monitor: val/regret        # checkpoint selection: val/regret (mean over betas) | val/mae
 init_checkpoint: null      # start from these polonet-v1 weights (e.g. the shipped model)
-export_path: null          # also write the exported checkpoint here (e.g. polo/assets/polonet/polonet.pt)
+export_path: null
+export_epochs: true        # also export each epoch's weights to <run dir>/epochs/ (for the epoch curve)          # also write the exported checkpoint here (e.g. polo/assets/polonet/polonet.pt)
 resume: true               # continue from checkpoints/last.ckpt when present
 fast_dev_run: false
 progress: true

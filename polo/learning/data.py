@@ -107,6 +107,18 @@ def compute_label_scale(labels: np.ndarray, masks: np.ndarray, indices: np.ndarr
     return scales
 
 
+def subset_by_episode(episode_ids: np.ndarray, indices: np.ndarray, n: int) -> np.ndarray:
+    """The first ``n`` of ``indices``, taking whole episodes in a fixed pseudo-random order (by a
+    hash of the episode id), so subsets are nested and their pairs are not split across
+    episodes."""
+    indices = np.asarray(indices)
+    eps = episode_ids[indices]
+    uniq = sorted(set(eps.tolist()), key=lambda e: hashlib.sha1(str(e).encode()).hexdigest())
+    rank = {e: i for i, e in enumerate(uniq)}
+    order = indices[np.argsort([rank[e] for e in eps], kind="stable")]
+    return np.sort(order[:n])
+
+
 class PolonetPairs(Dataset):
     """Pairs of one split: ``(input [15,S,S], normalised label [2,S,S], mask [S,S],
     path cost [S,S])`` (path cost in metres from the crop centre, inf where unreachable; it
@@ -149,12 +161,15 @@ class PoloNetDataModule(L.LightningDataModule):
         label_scale: fixed per-channel label scale (None: computed from the training split).
         scale_quantile: quantile used for the automatic label scale.
         cache_dir: where the uncompressed caches go (None: ``<split dir>/cache``).
+        train_pairs: train on this many pairs only (None: all): whole *episodes* drawn in a
+            fixed seeded order, so a smaller set is a subset of every larger one (for the
+            data-scaling curve).
     """
 
     def __init__(self, *, data_dir: str, batch_size: int = 8, num_workers: int = 0,
                  augment: bool = True, max_shift: int = 8, val_fraction: float = 0.1,
                  label_scale: list[float] | None = None, scale_quantile: float = 0.995,
-                 cache_dir: str | None = None, seed: int = 0):
+                 cache_dir: str | None = None, train_pairs: int | None = None, seed: int = 0):
         super().__init__()
         check_range("data.batch_size", batch_size, 1)
         check_range("data.num_workers", num_workers, 0)
@@ -170,6 +185,9 @@ class PoloNetDataModule(L.LightningDataModule):
         self.val_fraction, self.scale_quantile = float(val_fraction), float(scale_quantile)
         self.fixed_scale = list(label_scale) if label_scale is not None else None
         self.cache_dir = cache_dir
+        if train_pairs is not None:
+            check_range("data.train_pairs", train_pairs, 1)
+        self.train_pairs = None if train_pairs is None else int(train_pairs)
         self.seed = seed
         self.label_scale: list[float] | None = None
         self.splits: dict[str, PolonetPairs] = {}
@@ -199,6 +217,8 @@ class PoloNetDataModule(L.LightningDataModule):
                     is_val[-max(1, n // 10):] = True
                 tr_idx, val_idx = np.flatnonzero(~is_val), np.flatnonzero(is_val)
                 val = train
+            if self.train_pairs is not None:
+                tr_idx = subset_by_episode(train["episode_id"], tr_idx, self.train_pairs)
             self.label_scale = self.fixed_scale or compute_label_scale(
                 train["labels"], train["masks"], tr_idx, self.scale_quantile)
             log.info("POLoNet data: %d train, %d val pairs; label scale %s", len(tr_idx),
