@@ -93,6 +93,14 @@ def regret(explore: np.ndarray, exploit: np.ndarray, pred_e: np.ndarray, pred_x:
     return (best - float(exact[pick])) / best
 
 
+def navigable_from_input(x: np.ndarray) -> np.ndarray:
+    """bool ``[Y, X]``: the navigable cells of a POLoNet input (layer 1, 0.1 m, known free and
+    no occupied voxel above it; occupied voxels carry p > 0, free 0, unknown -1), as
+    :func:`polo.learning.features.navigable_mask` computes them from the grid."""
+    x = np.asarray(x, dtype=np.float32)
+    return (x[1] == 0) & ~(x[1:] > 0).any(axis=0)
+
+
 class EvalPolonetRunner:
     """Evaluate POLoNet checkpoints on the test pairs of ``data_dir/<split>``.
 
@@ -202,12 +210,20 @@ class EvalPolonetRunner:
             row["regret"] = self._regrets(labels, pred * scale.reshape(1, 2, 1, 1), masks, cost)
             rows.append(row)
         rand = self._regrets(labels, rng.random(labels.shape).astype(np.float32), masks, cost)
-        # POLo-R's decision: exact scores, but only on sample_candidates uniformly drawn cells
+        # POLo-R's decision: exact scores on sample_candidates cells drawn uniformly from *all*
+        # navigable cells of the crop. Only the labelled cells (themselves a uniform draw) have
+        # exact scores, so POLo-R's sample is emulated by the same share of the labelled ones:
+        # k = sample_candidates x labelled / navigable.
         sampled = np.zeros(labels.shape[:1] + labels.shape[2:], bool)
+        polo_r_k = []
         for i in range(len(labels)):
             cells = np.flatnonzero(masks[i] & np.isfinite(cost[i]))
             if len(cells):
-                k = min(self.sample_candidates, len(cells))
+                nav = max(int(navigable_from_input(arrays["inputs"][idx[i]]).sum()),
+                          int(masks[i].sum()))
+                k = self.sample_candidates * masks[i].sum() / max(nav, 1)
+                k = int(min(len(cells), max(1, round(k))))
+                polo_r_k.append(k)
                 sampled.flat[i * masks[i].size + rng.choice(cells, size=k, replace=False)] = True
         polo_r = self._regrets(labels, np.where(sampled[:, None], labels, -1.0), masks, cost)
         sens = beta_sensitivity(labels, masks, cost, self.betas, self.lambdas)
@@ -215,6 +231,8 @@ class EvalPolonetRunner:
                   None if scale is None else scale.tolist(), "rows": rows,
                   "random_pick_regret": rand, "polo_r_regret": polo_r,
                   "sample_candidates": self.sample_candidates, "precision": self.precision,
+                  "polo_r_labelled_draws_per_pair": float(np.mean(polo_r_k)) if polo_r_k
+                  else None,
                   "labelled_cells_per_pair": float(masks.sum((1, 2)).mean()),
                   "exact_beta_sensitivity": sens,
                   "betas": self.betas, "lambdas": self.lambdas,

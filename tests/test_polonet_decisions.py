@@ -216,8 +216,19 @@ def test_eval_writes_metrics_with_median_regret_and_the_polo_r_reference(tmp_pat
     assert m["test_pairs"] == 6 and m["train_pairs"] == 123
     assert set(m["regret_median"]) == {"polonet", "polo_r_20", "random"}
     assert set(m["regret_median"]["polonet"]) == {"1", "3", "5"}
-    # exact POLo on 20 of ~600 cells: small but (almost surely) positive regret, below random
+    # exact POLo on a 20-of-~600 share of the labelled cells: below random
     for b in ("1", "3", "5"):
         assert 0 <= m["regret_median"]["polo_r_20"][b] < m["regret_median"]["random"][b]
     assert m["mae_on_exploitation_cells"]["polonet"] is not None
     assert res["rows"][0]["regret"]["beta=5,lambda=0.1"]["median"] is not None
+
+
+def test_navigable_cells_read_back_from_the_network_input_match_the_grid():
+    from polo.learning.features import navigable_mask, polonet_input
+    from polo.scoring.synthetic import synthetic_house_grid
+    from runners.eval_polonet import navigable_from_input
+
+    grid, _ = synthetic_house_grid(seed=3, size=64, room=30)
+    stored = polonet_input(grid).astype(np.float16)  # as datagen stores it
+    expect = navigable_mask(grid)
+    assert expect.any() and np.array_equal(navigable_from_input(stored), expect)

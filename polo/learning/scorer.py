@@ -47,6 +47,7 @@ class PoloNetScorer:
         self.meta = {k: v for k, v in meta.items() if k != "state_dict"}
         self.label_scale = np.asarray(meta["label_scale"], dtype=np.float32)
         self._scale_t = torch.as_tensor(self.label_scale, device=self.device).view(-1, 1, 1)
+        self._last: tuple[ScoringGrid, np.ndarray] | None = None
 
     # -- network ---------------------------------------------------------------------------------
     def predict(self, inputs: np.ndarray | torch.Tensor) -> torch.Tensor:
@@ -66,8 +67,14 @@ class PoloNetScorer:
         return out.clamp_min(0.0) * self._scale_t
 
     def dense(self, grid: ScoringGrid) -> np.ndarray:
-        """float32 ``(2, Y, X)``: predicted exploration and exploitation sums at every cell."""
-        return self.predict(polonet_input(grid))[0].cpu().numpy()
+        """float32 ``(2, Y, X)``: predicted exploration and exploitation sums at every cell.
+        The last grid's prediction is reused when asked again for the same grid object (an
+        agent's lazy re-selection scores batches of candidates on one grid)."""
+        if self._last is not None and self._last[0] is grid:
+            return self._last[1]
+        out = self.predict(polonet_input(grid))[0].cpu().numpy()
+        self._last = (grid, out)
+        return out
 
     # -- scorer interface ------------------------------------------------------------------------
     def sums(self, grid: ScoringGrid, candidates: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,143 @@
+"""POLoNet scaling evidence: test MAE and decision regret against epochs and train pairs.
+
+Evaluates every ``epochs/epoch-NNN.pt`` of the given ``runner=train`` run directories (written
+by ``runner.export_epochs``) on the test pairs with ``runner=eval_polonet``'s code, and plots
+
+* left: median regret at each beta (and MAE) against epochs, one line style per run;
+* right: the best-epoch figures against the number of train pairs of each run (runs made with
+  ``data.train_pairs=N``), when the runs differ in it.
+
+    python scripts/polonet_scaling.py --data-dir outputs/polonet_data_v3 \
+        --runs outputs/train/v3_main outputs/train/v3_l1 --max-pairs 400 \
+        --out docs/results/polonet/scaling
+
+Writes ``<out>.json`` (every figure, re-plottable with ``--replot``) and ``<out>.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+
+def evaluate_runs(runs: list[str], data_dir: str, max_pairs: int | None, threads: int) -> dict:
+    import torch
+
+    from polo.learning.checkpoint import load_checkpoint
+    from polo.provenance import display_path
+    from runners.eval_polonet import EvalPolonetRunner
+
+    torch.set_num_threads(threads)
+    out = {"data_dir": display_path(data_dir), "max_pairs": max_pairs, "runs": {}}
+    for run in runs:
+        files = sorted((Path(run) / "epochs").glob("epoch-*.pt"))
+        if not files:
+            raise SystemExit(f"{run}: no epochs/epoch-*.pt (train with runner.export_epochs=true)")
+        final = Path(run) / "polonet.pt"
+        _, meta = load_checkpoint(final if final.exists() else files[-1])
+        info = meta.get("info", {})
+        rows = []
+        for f in files:
+            r = EvalPolonetRunner(data_dir=data_dir, output_dir=tempfile.mkdtemp(),
+                                  checkpoints={"polonet": str(f)}, max_pairs=max_pairs).run()
+            row = r["rows"][0]
+            _, m = load_checkpoint(f)
+            rows.append({"epoch": int(m["info"]["epoch"]) + 1,
+                         "global_step": int(m["info"]["global_step"]),
+                         "val_regret": m["metrics"].get("val/regret"),
+                         "mae": row["mae"], "mae_exploit_cells": row["mae_on_exploitation_cells"],
+                         "regret_median": {k.split(",")[0]: v["median"]
+                                           for k, v in row["regret"].items()},
+                         "regret_mean": {k.split(",")[0]: v["mean"]
+                                         for k, v in row["regret"].items()},
+                         "polo_r_median": {k.split(",")[0]: v["median"]
+                                           for k, v in r["polo_r_regret"].items()},
+                         "pairs": r["pairs"]})
+            print(f"{run} epoch {rows[-1]['epoch']}: MAE {row['mae']:.4f} median regret "
+                  f"{rows[-1]['regret_median']}", flush=True)
+        out["runs"][display_path(run)] = {
+            "train_pairs": info.get("train_pairs"), "rank_weight": info.get("rank_weight"),
+            "exploit_weight": info.get("exploit_weight"), "epochs": rows}
+    return out
+
+
+def plot(res: dict, png: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    colors = {"beta=1": "tab:blue", "beta=3": "tab:orange", "beta=5": "tab:red"}
+    styles = ["-", "--", ":", "-."]
+    ax = axes[0]
+    polo_r = None
+    for (name, run), ls in zip(res["runs"].items(), styles, strict=False):
+        ep = [r["epoch"] for r in run["epochs"]]
+        for b, c in colors.items():
+            ax.plot(ep, [r["regret_median"].get(b) for r in run["epochs"]], ls, color=c,
+                    marker="o", ms=3, label=f"{Path(name).name} {b}")
+        polo_r = run["epochs"][0]["polo_r_median"]
+    if polo_r:
+        for b, c in colors.items():
+            ax.axhline(polo_r[b], color=c, lw=0.8, alpha=0.6)
+    ax.axhline(0.15, color="k", lw=0.8, ls=":", label="target (beta=5) 0.15")
+    ax.set_xlabel("epoch")
+    ax.set_ylabel("median decision regret (test pairs)")
+    ax.set_title("regret vs epochs (thin lines: POLo-R, exact on 150 cells)")
+    ax.legend(fontsize=7, ncol=2)
+    ax.grid(alpha=0.3)
+    ax = axes[1]
+    pts = sorted(((run["train_pairs"], min(run["epochs"], key=lambda r: r["val_regret"]
+                                             if r["val_regret"] is not None else r["mae"]))
+                  for run in res["runs"].values() if run["train_pairs"]), key=lambda t: t[0])
+    if len({n for n, _ in pts}) > 1:
+        for b, c in colors.items():
+            ax.plot([n for n, _ in pts], [r["regret_median"][b] for _, r in pts], "-o", color=c,
+                    label=f"median regret {b}")
+        ax2 = ax.twinx()
+        ax2.plot([n for n, _ in pts], [r["mae"] for _, r in pts], "-s", color="gray",
+                 label="MAE")
+        ax2.set_ylabel("test MAE (normalised)")
+        ax.set_xscale("log")
+        ax.legend(fontsize=8)
+    else:
+        ax.text(0.5, 0.5, "one train-set size so far\n(runs with data.train_pairs=N go here)",
+                ha="center", va="center", transform=ax.transAxes)
+    ax.set_xlabel("train pairs")
+    ax.set_title("best epoch (by val regret) vs train pairs")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--data-dir", default="outputs/polonet_data_v3")
+    ap.add_argument("--runs", nargs="+", default=[])
+    ap.add_argument("--max-pairs", type=int, default=400)
+    ap.add_argument("--threads", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--out", default="docs/results/polonet/scaling")
+    ap.add_argument("--replot", action="store_true", help="only redraw <out>.png from <out>.json")
+    args = ap.parse_args()
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if args.replot:
+        res = json.loads(out.with_suffix(".json").read_text())
+    else:
+        if not args.runs:
+            raise SystemExit("--runs: give at least one runner=train run directory")
+        res = evaluate_runs(args.runs, args.data_dir, args.max_pairs, args.threads)
+        out.with_suffix(".json").write_text(json.dumps(res, indent=1) + "\n")
+    plot(res, out.with_suffix(".png"))
+    print(f"wrote {out.with_suffix('.png')} and {out.with_suffix('.json')}")
+
+
+if __name__ == "__main__":
+    main()
