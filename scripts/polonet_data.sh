@@ -7,8 +7,8 @@
 # val / test: labels on 500 uniform + 100 near-promising cells per pair (denser, so the decision
 #   regret of the network and of POLo-R's 150-cell sample is measured against most of the crop);
 #   val = 12 episodes (6 houses), test = 110 episodes of the 12 held-out test houses.
-# train: 150 uniform + 50 near-promising cells per pair (the paper's density), 700 episodes
-#   (every 5th of the split: 350 houses), the on-policy agent mix of conf/runner/datagen.yaml
+# train: 150 uniform + 50 near-promising cells per pair (the paper's density), 630 episodes
+#   (every 5th of the split: 315 houses), the on-policy agent mix of conf/runner/datagen.yaml
 #   (POLo-R, POLoNet with the shipped checkpoint = a DAgger round, FBE, oracle).
 # Extra overrides (e.g. runner.agents.polonet.scorer.checkpoint=... for the next DAgger round)
 # go in $DATAGEN_EXTRA.
@@ -16,7 +16,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 D="${1:-outputs/polonet_data_v3}"
 JOBS="${2:-2}"
-TRAIN_EPISODES="${TRAIN_EPISODES:-700}"
+TRAIN_EPISODES="${TRAIN_EPISODES:-630}"
 export MUJOCO_GL="${MUJOCO_GL:-egl}" NUMBA_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
 case "$D" in /*) ;; *) D="$PWD/$D" ;; esac
 dense="runner.label_cells=500 runner.promising_cells=100"

@@ -129,7 +129,7 @@ def test_decision_loss_trains_the_ranking():
         opt.zero_grad()
         loss.backward()
         opt.step()
-    assert float(loss) < 0.5 * first
+    assert float(loss.detach()) < 0.5 * first
     assert max(float(r.nanmean()) for r in reg.values()) < 0.05
 
 
