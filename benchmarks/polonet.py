@@ -37,6 +37,11 @@ import torch  # noqa: E402
 
 
 def _decision(scorer, grid, cand, cost, beta=5.0, lambda_=0.1):
+    from polo.types import ScoringGrid
+
+    # a new grid object per decision, as an agent makes: the scorer's same-grid reuse must not
+    # turn repeats into cache hits
+    grid = ScoringGrid(state=grid.state, prob=grid.prob, grid=grid.grid)
     scores = scorer.score(grid, cand, cost, beta, lambda_)
     return cand[int(np.argmax(scores))]
 
@@ -111,6 +116,7 @@ def main() -> dict:
     ap.add_argument("--train-steps", type=int, default=4)
     ap.add_argument("--data-dir", default=None, help="datagen output with a test/ split")
     ap.add_argument("--max-pairs", type=int, default=200)
+    ap.add_argument("--checkpoint", default=None, help="polonet-v1 file (default: the shipped)")
     args = ap.parse_args()
     from polo.learning.precision import bf16_supported
 
@@ -128,7 +134,8 @@ def main() -> dict:
     cost = path_cost_from_center(grid)[cand[:, 0], cand[:, 1]].astype(np.float64)
     cost = np.where(np.isfinite(cost), cost, 1e3)
 
-    ckpt, trained = DEFAULT_CHECKPOINT, os.path.exists(DEFAULT_CHECKPOINT)
+    ckpt = args.checkpoint or DEFAULT_CHECKPOINT
+    trained = os.path.exists(ckpt)
     if not trained:
         import tempfile
 
