@@ -49,6 +49,7 @@ def _decision(scorer, grid, cand, cost, beta=5.0, lambda_=0.1):
 def _train_speed(ckpt: str, args) -> dict:
     """ms per training sample (fwd + loss + bwd + AdamW), fp32 vs bf16 autocast, all threads."""
     from polo.learning.checkpoint import load_checkpoint
+    from polo.learning.precision import autocast
     from polo.learning.system import PoloNetSystem
 
     torch.set_num_threads(max(args.threads))
@@ -65,12 +66,10 @@ def _train_speed(ckpt: str, args) -> dict:
                                label_scale=meta["label_scale"], exploit_weight=5.0,
                                rank_weight=0.1)
         opt = torch.optim.AdamW(system.parameters(), lr=1e-4)
-        ctx = (torch.autocast("cpu", dtype=torch.bfloat16) if prec == "bf16"
-               else torch.autocast("cpu", enabled=False))
         ts = []
         for i in range(args.train_steps + 1):
             t = time.perf_counter()
-            with ctx:
+            with autocast(prec, "cpu"):
                 loss = system._step((x, y, m, c), "train")
             opt.zero_grad()
             loss.backward()
@@ -118,12 +117,9 @@ def main() -> dict:
     ap.add_argument("--max-pairs", type=int, default=200)
     ap.add_argument("--checkpoint", default=None, help="polonet-v1 file (default: the shipped)")
     args = ap.parse_args()
-    from polo.learning.precision import bf16_supported
-
-    precisions = ["fp32", "bf16"]
-
     from polo.learning.checkpoint import DEFAULT_CHECKPOINT, save_checkpoint
     from polo.learning.features import navigable_cells, path_cost_from_center
+    from polo.learning.precision import bf16_supported
     from polo.learning.scorer import PoloNetScorer
     from polo.learning.unet import PoloUNet
     from polo.scoring.polo import PoloScorer
@@ -145,7 +141,7 @@ def main() -> dict:
 
     res: dict = {"grid": [15, 192, 192], "candidates": int(len(cand)), "trained": trained,
                  "bf16_native": bf16_supported("cpu")}
-    for prec in precisions:
+    for prec in ("fp32", "bf16"):
         for th in args.threads:
             scorer = PoloNetScorer(checkpoint=ckpt, num_threads=th, precision=prec)
             for _ in range(2):

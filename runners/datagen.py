@@ -237,19 +237,17 @@ class DatagenRunner:
         """The cells of one pair to label exactly: the ``label_stride`` lattice (random offset),
         or ``label_cells`` uniform draws; plus up to ``promising_cells`` draws near promising
         columns."""
-        if self.label_cells is None:
+        nav = navigable_cells(grid)
+        if self.label_cells is None:  # the lattice (same cells as navigable_cells(stride=s))
             s = self.label_stride
-            offset = tuple(int(v) for v in rng.integers(0, s, size=2))
-            cand = navigable_cells(grid, stride=s, offset=offset)
-            nav = None
+            oy, ox = (int(v) for v in rng.integers(0, s, size=2))
+            cand = nav[(nav[:, 0] % s == oy) & (nav[:, 1] % s == ox)]
         else:
-            nav = navigable_cells(grid)
             k = min(self.label_cells, len(nav))
             cand = nav[np.sort(rng.choice(len(nav), size=k, replace=False))] if k else nav
         if self.promising_cells and len(cand):
             near = promising_neighbourhood(grid, getattr(self.scorer, "delta", 0.05),
                                            self.promising_radius)
-            nav = navigable_cells(grid) if nav is None else nav
             pool = nav[near[nav[:, 0], nav[:, 1]]]
             if len(pool):
                 k = min(self.promising_cells, len(pool))

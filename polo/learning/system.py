@@ -38,10 +38,9 @@ def masked_l1(pred: torch.Tensor, label: torch.Tensor, mask: torch.Tensor
     return per_channel.mean(), per_channel
 
 
-def combined_scores(y: torch.Tensor, cost: torch.Tensor, weight: float, lambda_: float
-                    ) -> torch.Tensor:
-    """``(e + weight x) exp(-lambda_ d)`` per cell: ``y`` [B,2,H,W], ``cost`` [B,H,W] -> [B,H,W]."""
-    decay = torch.exp(-lambda_ * torch.nan_to_num(cost, posinf=1e4).clamp(0, 1e4))
+def combined_scores(y: torch.Tensor, decay: torch.Tensor, weight: float) -> torch.Tensor:
+    """``(e + weight x) * decay`` per cell, the batched torch form of
+    :func:`polo.scoring.polo.combine_sums`: ``y`` [B,2,H,W], ``decay`` [B,H,W] -> [B,H,W]."""
     return (y[:, 0] + weight * y[:, 1]) * decay
 
 
@@ -56,10 +55,12 @@ def decision_terms(pred: torch.Tensor, label: torch.Tensor, mask: torch.Tensor,
     losses, regrets = [], {}
     # the sums mix at their true scale: e + beta x in units of the exploration scale
     ratio = float(label_scale[1] / label_scale[0])
+    decay = torch.exp(-lambda_ * torch.nan_to_num(cost.float(), posinf=1e4).clamp(0, 1e4))
+    label, pred = label.float(), pred.float()
     for beta in betas:
         w = float(beta) * ratio
-        t = combined_scores(label.float(), cost.float(), w, lambda_).reshape(B, -1)
-        p = combined_scores(pred.float(), cost.float(), w, lambda_).reshape(B, -1)
+        t = combined_scores(label, decay, w).reshape(B, -1)
+        p = combined_scores(pred, decay, w).reshape(B, -1)
         neg = torch.finfo(t.dtype).min
         t_m = torch.where(valid, t, torch.full_like(t, neg))
         best = t_m.amax(1)
@@ -116,7 +117,6 @@ class PoloNetSystem(L.LightningModule):
             check_range("runner.betas", b, 0)
         self.save_hyperparameters(ignore=["net"])
         self.net = net
-        self.betas = betas
         self.register_buffer("label_scale", torch.tensor(label_scale, dtype=torch.float32))
         self.register_buffer("channel_weight", torch.tensor([1.0, float(exploit_weight)]))
 
@@ -132,7 +132,7 @@ class PoloNetSystem(L.LightningModule):
         hp = self.hparams
         need_rank = hp.rank_weight > 0 or stage != "train"
         rank, regrets = (decision_terms(pred, y, m, cost, label_scale=self.label_scale,
-                                        betas=self.betas, lambda_=hp.lambda_, tau=hp.tau)
+                                        betas=hp.betas, lambda_=hp.lambda_, tau=hp.tau)
                          if need_rank else (pred.sum() * 0.0, {}))
         loss = l1 + hp.rank_weight * rank
         bs = x.shape[0]

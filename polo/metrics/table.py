@@ -22,6 +22,7 @@ import numpy as np
 
 from polo.errors import DataFileError
 from polo.metrics.episode import mean_ci95
+from polo.provenance import display_path
 from polo.results import read_jsonl
 
 # (record key, column title, scale, decimals): the paper's columns
@@ -253,8 +254,8 @@ def to_markdown(table: Table, paper: dict | None = None, order: list[str] | None
     head = ["Agent", "β", "Detector", "Split", "Episodes"] + [c[1] for c in COLUMNS]
     head += [f"Paper {c[1]}" for c in COLUMNS]
     lines = ["# Results table", "",
-             f"Sweep: `{table.sweep_dir}`. Mean ± 95% confidence interval (Student t) over "
-             "episodes; paper numbers where known (n/a = not known).", "",
+             f"Sweep: `{display_path(table.sweep_dir)}`. Mean ± 95% confidence interval "
+             "(Student t) over episodes; paper numbers where known (n/a = not known).", "",
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         p = paper_lookup(paper, r)
