@@ -47,15 +47,18 @@ def lightning_logger(logger, output_dir: Path):
 class _EpochExport(Callback):
     """Export the weights at the end of every validation epoch (rank 0) with its val metrics."""
 
-    def __init__(self, out_dir: Path, model_kwargs: dict, label_scale):
+    def __init__(self, out_dir: Path, model_kwargs: dict, label_scale, by_step: bool = False):
         self.out_dir, self.model_kwargs, self.label_scale = out_dir, model_kwargs, label_scale
+        self.by_step = by_step  # step-NNNNNN.pt (validation every n steps) instead of epoch-NNN.pt
 
     def on_validation_end(self, trainer, pl_module):
         if trainer.sanity_checking or not trainer.is_global_zero:
             return
         metrics = {k: float(v) for k, v in trainer.callback_metrics.items()
                    if k.startswith("val/")}
-        save_checkpoint(self.out_dir / f"epoch-{trainer.current_epoch:03d}.pt",
+        name = (f"step-{trainer.global_step:06d}.pt" if self.by_step
+                else f"epoch-{trainer.current_epoch:03d}.pt")
+        save_checkpoint(self.out_dir / name,
                         net=pl_module.net, model_kwargs=self.model_kwargs,
                         label_scale=self.label_scale, metrics=metrics,
                         info={"epoch": int(trainer.current_epoch),
@@ -110,6 +113,7 @@ class TrainRunner:
         precision: str = "auto",
         num_threads: int | None = None,
         check_val_every_n_epoch: int = 1,
+        val_check_interval: int | None = None,
         log_every_n_steps: int = 10,
         exploit_weight: float = 1.0,
         rank_weight: float = 0.0,
@@ -147,6 +151,13 @@ class TrainRunner:
         self.num_nodes, self.num_threads = num_nodes, num_threads
         self.precision = lightning_precision(str(precision), accelerator)
         self.check_val_every_n_epoch = check_val_every_n_epoch
+        if val_check_interval is not None:
+            check_range("runner.val_check_interval", val_check_interval, 1)
+            if isinstance(val_check_interval, float) and not val_check_interval.is_integer():
+                raise ConfigError("runner.val_check_interval",
+                                  f"expected a whole number of steps, got {val_check_interval}")
+            val_check_interval = int(val_check_interval)
+        self.val_check_interval = val_check_interval
         self.log_every_n_steps = log_every_n_steps
         check_choice("runner.monitor", monitor, ("val/regret", "val/mae", "val/rank"))
         self.loss_kwargs = {"exploit_weight": float(exploit_weight),
@@ -197,7 +208,8 @@ class TrainRunner:
         callbacks = [best_cb] + ([LearningRateMonitor("step")] if lg else [])
         if self.export_epochs and not self.fast_dev_run:
             callbacks.append(_EpochExport(self.output_dir / "epochs", self.model_kwargs,
-                                          self.data.label_scale))
+                                          self.data.label_scale,
+                                          by_step=self.val_check_interval is not None))
         max_time = ({"minutes": float(self.max_time_min)} if self.max_time_min else None)
         trainer = L.Trainer(
             accelerator=self.accelerator, devices=self.devices, strategy=self.strategy,
@@ -205,7 +217,11 @@ class TrainRunner:
             max_steps=self.max_steps, max_time=max_time, default_root_dir=str(self.output_dir),
             callbacks=callbacks, logger=lg,
             log_every_n_steps=self.log_every_n_steps,
-            check_val_every_n_epoch=self.check_val_every_n_epoch,
+            # every val_check_interval optimizer steps across epochs when set (equal validation
+            # cadence for every train-set size), else at the end of every n-th epoch
+            check_val_every_n_epoch=(None if self.val_check_interval
+                                     else self.check_val_every_n_epoch),
+            val_check_interval=self.val_check_interval,
             fast_dev_run=self.fast_dev_run, enable_progress_bar=self.progress,
             enable_model_summary=False, deterministic=False,
         )

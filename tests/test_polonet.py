@@ -254,6 +254,18 @@ def test_datagen_train_eval_end_to_end(tmp_path):
                     "runner.num_threads=1", f"runner.init_checkpoint={out['checkpoint']}",
                     "runner.rank_weight=1.0"], tmp_path / "train2")
     assert instantiate(cfg.runner, _convert_="partial").run()["checkpoint"]
+    # validation every n steps across epochs: one export per validation, named by step
+    cfg = _compose(["runner=train", f"data.data_dir={data}", "model.base_channels=4",
+                    "data.batch_size=2", "runner.progress=false", "runner.num_threads=1",
+                    "runner.max_steps=4", "runner.val_check_interval=2"], tmp_path / "train4")
+    res = instantiate(cfg.runner, _convert_="partial").run()
+    steps = sorted(p.name for p in (tmp_path / "train4" / "epochs").glob("*.pt"))
+    assert steps == ["step-000002.pt", "step-000004.pt"], steps
+    assert load_checkpoint(res["checkpoint"])[1]["info"]["global_step"] == 4
+    cfg = _compose(["runner=train", f"data.data_dir={data}", "runner.val_check_interval=0"],
+                   tmp_path / "train5")
+    with pytest.raises(Exception, match="runner.val_check_interval"):  # Hydra wraps ConfigError
+        instantiate(cfg.runner, _convert_="partial")
     cfg = _compose(["runner=train", f"data.data_dir={data}", "runner.fast_dev_run=true",
                     f"runner.init_checkpoint={out['checkpoint']}"], tmp_path / "train3")
     with pytest.raises(ConfigError, match="init_checkpoint"):  # base 12 vs the file's 4

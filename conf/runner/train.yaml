@@ -28,6 +28,8 @@ precision: auto            # auto = bf16-mixed where the CPU/GPU runs bf16 nativ
                            # AMX), else 32-true | bf16 | fp32 | any Lightning precision string
 num_threads: null          # torch CPU threads; null = torch's default
 check_val_every_n_epoch: 1
+val_check_interval: null   # validate (and export epochs/step-NNNNNN.pt) every n optimizer steps
+                           # instead of every epoch: the same cadence for every train-set size
 log_every_n_steps: 10
 exploit_weight: 5.0        # L1 weight of the exploitation channel (the authors scaled that target x5)
 rank_weight: 0.1           # weight of the listwise decision loss (0 = masked L1 only)
@@ -36,8 +38,8 @@ lambda_: 0.1               # path-cost decay of the decision loss and regret, 1/
 tau: 0.05                  # decision-loss softmax temperature, in units of the pair's best score
 monitor: val/regret        # checkpoint selection: val/regret (mean over betas) | val/mae
 init_checkpoint: null      # start from these polonet-v1 weights (e.g. the shipped model)
-export_path: null
-export_epochs: true        # also export each epoch's weights to <run dir>/epochs/ (for the epoch curve)          # also write the exported checkpoint here (e.g. polo/assets/polonet/polonet.pt)
+export_path: null          # also write the exported checkpoint here (e.g. polo/assets/polonet/polonet.pt)
+export_epochs: true        # also export each validation's weights to <run dir>/epochs/ (for the curves)
 resume: true               # continue from checkpoints/last.ckpt when present
 fast_dev_run: false
 progress: true
