@@ -1,6 +1,7 @@
 """Full agent loop speed: steps per second per agent (simulator + detector + mapper + agent).
 
     python benchmarks/agent_loop.py [--agents fbe,polo_r,...] [--episodes 2] [--max-steps 300]
+    python benchmarks/agent_loop.py --profile [--agents max_coverage] [--top 25]
 
 Runs on one core by default (numba/torch/BLAS threads = 1), as the target is stated (DESIGN
 section 12: must >= 40 steps/s, aim >= 100; the home-robot OVMM baseline runs about 24). Prints a
@@ -14,8 +15,10 @@ below the target by construction; the targets apply to the paper's agents.
 from __future__ import annotations
 
 import argparse
+import cProfile
 import json
 import os
+import pstats
 import sys
 import time
 from collections import defaultdict
@@ -59,6 +62,25 @@ class TimedDetector:
         return r
 
 
+def profile_rows(prof, steps: int, top: int) -> list[dict]:
+    """The ``top`` functions by own time: calls per step, own and cumulative ms per step, share."""
+    st = pstats.Stats(prof)
+    total = sum(v[2] for v in st.stats.values()) or 1.0
+    rows = []
+    for (file, line, func), (_cc, nc, tt, ct, _callers) in sorted(
+            st.stats.items(), key=lambda kv: -kv[1][2])[:top]:
+        where = f"{Path(file).name}:{line}" if line else file
+        rows.append({"function": f"{func} ({where})", "calls_per_step": round(nc / steps, 2),
+                     "own_ms_per_step": round(1000 * tt / steps, 3),
+                     "cum_ms_per_step": round(1000 * ct / steps, 3),
+                     "own_share": round(tt / total, 3)})
+    print(f"  {'own %':>6} {'own ms':>7} {'cum ms':>7} {'calls':>7}  function (per step)")
+    for r in rows:
+        print(f"  {100 * r['own_share']:6.1f} {r['own_ms_per_step']:7.3f} "
+              f"{r['cum_ms_per_step']:7.3f} {r['calls_per_step']:7.2f}  {r['function']}")
+    return rows
+
+
 def build(agent: str, detector: str, tmp: str):
     from hydra.utils import instantiate
 
@@ -76,6 +98,9 @@ def main() -> None:
     ap.add_argument("--detector", default="detic_like")
     ap.add_argument("--episodes", type=int, default=2)
     ap.add_argument("--max-steps", type=int, default=300)
+    ap.add_argument("--profile", action="store_true",
+                    help="cProfile the timed episodes of each agent and print the top functions")
+    ap.add_argument("--top", type=int, default=25, help="functions listed per agent (--profile)")
     args = ap.parse_args()
 
     import tempfile
@@ -103,11 +128,19 @@ def main() -> None:
 
             steps = 0
             loop = 0.0
+            prof = cProfile.Profile() if args.profile else None
             for ep in eps[: args.episodes]:
+                if prof is not None:
+                    prof.enable()
                 res = run_episode(sim=sim, detector=timed_det, mapper=mapper, agent=agent,
                                   episode=ep, max_steps=args.max_steps)
+                if prof is not None:
+                    prof.disable()
                 steps += res["steps"]
                 loop += res["steps"] / res["steps_per_s"]
+            if prof is not None:
+                print(f"{name}: profile of {steps} steps (own time, top {args.top})")
+                out.setdefault("profile", {})[name] = profile_rows(prof, steps, args.top)
             bucket["detector"] = timed_det.seconds
             per = {k: round(1000 * v / max(steps, 1), 3) for k, v in bucket.items()}
             other = 1000 * loop / max(steps, 1) - sum(per.values())
