@@ -17,6 +17,8 @@ seed: 0  # global seed salt (episode seeds derive from episode ids and this)
 
 hydra:
   callbacks:
+    sweep_name:  # the default sweep dir is named after the -m command's overrides (resumable)
+      _target_: polo.callbacks.SweepNameCallback
     table:  # at the end of every multirun: table.md, table.csv, curves.png in the sweep dir
       _target_: polo.callbacks.TableCallback
   job:
@@ -29,5 +31,7 @@ hydra:
     # deterministic: the same command resumes in the same directory
     dir: outputs/${hydra:runtime.choices.runner}/${polo_dirname:${hydra.job.override_dirname}}
   sweep:
-    dir: multirun/${now:%Y-%m-%d_%H-%M-%S}
+    # deterministic: the same -m command resumes in the same directory (pass hydra.sweep.dir to
+    # choose one)
+    dir: multirun/${polo_sweepname:${hydra.overrides.task}}
     subdir: ${polo_dirname:${hydra.job.override_dirname}}

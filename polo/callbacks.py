@@ -16,6 +16,7 @@ it. A sweep without episode results (datagen, training) is left alone. Disable i
 from __future__ import annotations
 
 import logging
+import os
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +26,14 @@ from omegaconf import DictConfig, OmegaConf
 log = logging.getLogger(__name__)
 
 _REPO_CONF = Path(__file__).resolve().parent.parent / "conf"
+
+# what the last multirun left behind, read by run.py for its exit status
+SWEEP_STATUS: dict = {}
+
+
+def sweep_exit_code() -> int:
+    """1 when the last multirun of this process had failed or incomplete jobs, else 0."""
+    return 1 if SWEEP_STATUS.get("failed") or SWEEP_STATUS.get("incomplete") else 0
 
 
 def _conf_dirs(config: DictConfig) -> list[Path]:
@@ -47,6 +56,22 @@ def load_paper(config: DictConfig, name: str) -> dict | None:
     return None
 
 
+class SweepNameCallback(Callback):
+    """Fix the default sweep-dir name for the whole multirun (see :func:`polo.config.sweep_name`):
+    computed from the sweep's own overrides when it starts, before any job resolves it."""
+
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        from polo.config import SWEEP_NAME_ENV, sweep_name_of
+
+        os.environ[SWEEP_NAME_ENV] = sweep_name_of(
+            OmegaConf.select(config, "hydra.overrides.task", default=[]))
+
+    def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        from polo.config import SWEEP_NAME_ENV
+
+        os.environ.pop(SWEEP_NAME_ENV, None)
+
+
 class TableCallback(Callback):
     """Aggregate the sweep dir into the results table when a multirun ends.
 
@@ -61,11 +86,22 @@ class TableCallback(Callback):
         self.enabled, self.paper, self.plot = enabled, paper, plot
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        from polo.metrics.table import find_run_dirs, incomplete_runs
+
+        sweep_dir = Path(str(config.hydra.sweep.dir))
+        SWEEP_STATUS.clear()
+        if sweep_dir.is_dir():
+            runs = find_run_dirs(sweep_dir)
+            SWEEP_STATUS["failed"] = [str(r.path) for r in runs if r.error is not None]
+            SWEEP_STATUS["incomplete"] = [str(r.path) for r in incomplete_runs(runs)]
+            for key in ("failed", "incomplete"):
+                if SWEEP_STATUS[key]:
+                    log.error("%d %s job(s) in %s: %s", len(SWEEP_STATUS[key]), key, sweep_dir,
+                              ", ".join(Path(p).name for p in SWEEP_STATUS[key]))
         if not self.enabled:
             return
         from runners.table import TableRunner
 
-        sweep_dir = Path(str(config.hydra.sweep.dir))
         if not sweep_dir.is_dir() or next(sweep_dir.rglob("episodes.jsonl"), None) is None:
             log.info("table callback: no episode results under %s; no table", sweep_dir)
             return

@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+import hashlib
 import logging
+import os
 import sys
 import traceback
 from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from polo.errors import PoloError
+from polo.errors import ConfigError, PoloError
 
 log = logging.getLogger("polo")
 
@@ -19,15 +21,44 @@ def nothing():
     return None
 
 
+MAX_DIRNAME = 200
+
+
 def dirname(override_dirname: str) -> str:
-    """Run-dir name from the command-line overrides ('default' when there are none)."""
-    name = override_dirname or "default"
-    return name.replace("/", "_")[:200]
+    """Run-dir name from the command-line overrides ('default' when there are none). A name
+    longer than 200 characters keeps its first 183 and ends in a hash of the whole, so two
+    configs that differ only past the cut still get different directories."""
+    name = (override_dirname or "default").replace("/", "_")
+    if len(name) > MAX_DIRNAME:
+        digest = hashlib.sha256(name.encode()).hexdigest()[:16]
+        name = f"{name[:MAX_DIRNAME - 17]}-{digest}"
+    return name
+
+
+SWEEP_NAME_ENV = "POLO_SWEEP_NAME"
+
+
+def sweep_name(task_overrides) -> str:
+    """Sweep-dir name from the multirun's command-line overrides: the same ``-m`` command maps to
+    the same directory, so repeating it resumes instead of re-running every job.
+
+    Hydra resolves ``hydra.sweep.dir`` again inside every job, where ``hydra.overrides.task``
+    holds that job's overrides only; :class:`polo.callbacks.SweepNameCallback` therefore stores
+    the sweep-level name in ``$POLO_SWEEP_NAME`` when the multirun starts (jobs inherit it)."""
+    fixed = os.environ.get(SWEEP_NAME_ENV)
+    return fixed if fixed else sweep_name_of(task_overrides)
+
+
+def sweep_name_of(task_overrides) -> str:
+    parts = sorted(str(o) for o in (task_overrides or []))
+    return dirname(",".join(p for p in parts if not p.startswith("hydra.launcher.n_jobs=")))
 
 
 def register_resolvers() -> None:
     if not OmegaConf.has_resolver("polo_dirname"):
         OmegaConf.register_new_resolver("polo_dirname", dirname)
+    if not OmegaConf.has_resolver("polo_sweepname"):
+        OmegaConf.register_new_resolver("polo_sweepname", sweep_name)
 
 
 def _user_error(exc: BaseException) -> PoloError | None:
@@ -39,6 +70,16 @@ def _user_error(exc: BaseException) -> PoloError | None:
         exc = exc.__cause__ or exc.__context__
         seen += 1
     return None
+
+
+def _root(exc: BaseException) -> BaseException:
+    """The innermost cause of an exception chain (Hydra wraps errors raised in instantiate)."""
+    for _ in range(10):
+        nxt = exc.__cause__ or exc.__context__
+        if nxt is None:
+            break
+        exc = nxt
+    return exc
 
 
 def run_from_config(cfg: DictConfig):
@@ -55,12 +96,19 @@ def run_from_config(cfg: DictConfig):
     multirun = HydraConfig.initialized() and HydraConfig.get().mode == RunMode.MULTIRUN
     resolved = OmegaConf.to_container(cfg, resolve=True, throw_on_missing=False)
     try:
+        missing = sorted(k for k in OmegaConf.missing_keys(cfg) if not k.startswith("hydra."))
+        if missing:
+            raise ConfigError(missing[0], f"has no value; set it on the command line "
+                                          f"({missing[0]}=...)")
         runner = instantiate(cfg.runner, _convert_="partial")
         if hasattr(runner, "config"):
             runner.config = resolved  # record the resolved config with the results
         return runner.run()
     except Exception as exc:  # noqa: BLE001 - turned into one line or re-raised
         user = _user_error(exc)
+        if user is None and isinstance(_root(exc), MemoryError):
+            user = PoloError(f"out of memory: {_root(exc)} (lower the sizes in the config, "
+                             "e.g. mapper.extent_x / mapper.resolution or data.batch_size)")
         if multirun:
             out = Path(HydraConfig.get().runtime.output_dir)
             out.mkdir(parents=True, exist_ok=True)

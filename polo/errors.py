@@ -59,3 +59,20 @@ def check_range(
 def check_choice(key: str, value: str, choices) -> None:
     if value not in choices:
         raise ConfigError(key, f"unknown value {value!r}; choose one of {sorted(choices)}")
+
+
+def check_int(key: str, value, lo: int | None = None, hi: int | None = None) -> int:
+    """Raise ConfigError unless ``value`` is a whole number in ``[lo, hi]``; return it as int.
+
+    Counts (episodes, shards, steps) are never silently rounded: ``1.5`` and ``True`` are refused,
+    ``2.0`` is accepted as 2."""
+    if isinstance(value, bool):
+        raise ConfigError(key, f"expected a whole number, got {value!r}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(key, f"expected a whole number, got {value!r}") from None
+    if not math.isfinite(v) or not v.is_integer():
+        raise ConfigError(key, f"expected a whole number, got {value!r}")
+    check_range(key, v, lo, hi)
+    return int(v)

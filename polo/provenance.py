@@ -1,8 +1,21 @@
-"""Code version and run identity recorded with every result (DESIGN section 13)."""
+"""Code version and run identity recorded with every result.
+
+Two identities are recorded with every episode:
+
+* ``code_version``: ``<package version>+<git commit>[-dirty]``, for humans (which commit).
+* ``code_hash``: a hash of the files that decide behaviour (:func:`source_hash`): the Python
+  sources of ``polo/`` and ``runners/``, ``run.py``, every ``conf/`` YAML and the shipped
+  checkpoints in ``polo/assets/``. Docs, tests, benchmarks and scripts are not part of it, so a
+  commit that only touches those does not count as a code change. Resuming a run dir (or building
+  a table row) from episodes of two different ``code_hash`` values is refused unless asked
+  (``runner.accept_code_change=true``).
+"""
 
 from __future__ import annotations
 
 import functools
+import hashlib
+import json
 import os
 import subprocess
 from pathlib import Path
@@ -26,6 +39,50 @@ def code_version() -> str:
         return f"{polo.__version__}+{commit}{'-dirty' if dirty else ''}"
     except (OSError, subprocess.SubprocessError):
         return polo.__version__
+
+
+# config keys that may change between a run and its resumption (they do not change results)
+RESUMABLE_KEYS = ("runner.episodes", "runner.progress", "runner.num_workers", "runner.output_dir",
+                  "runner.recorder", "runner.logger", "runner.accept_code_change", "recorder",
+                  "logger")
+
+
+def strip_config(cfg: dict) -> dict:
+    """A copy of a resolved config without the resumable keys and the ``hydra`` node: what
+    identifies the results a run dir holds."""
+    cfg = json.loads(json.dumps(cfg, default=str))
+    for key in RESUMABLE_KEYS:
+        node = cfg
+        parts = key.split(".")
+        for p in parts[:-1]:
+            node = node.get(p, {}) if isinstance(node, dict) else {}
+        if isinstance(node, dict):
+            node.pop(parts[-1], None)
+    cfg.pop("hydra", None)
+    return cfg
+
+
+def config_hash(cfg: dict) -> str:
+    """16 hex digits identifying a resolved config (without the resumable keys)."""
+    return hashlib.sha256(json.dumps(strip_config(cfg), sort_keys=True).encode()).hexdigest()[:16]
+
+
+BEHAVIOUR_GLOBS = ("polo/**/*.py", "polo/assets/**/*.pt", "polo/assets/**/*.zip",
+                   "runners/**/*.py", "run.py", "conf/**/*.yaml")
+
+
+@functools.lru_cache(maxsize=1)
+def source_hash() -> str:
+    """16 hex digits of SHA-256 over the relative path and bytes of every behaviour file
+    (:data:`BEHAVIOUR_GLOBS`), in sorted order. Same files, same hash, on any machine."""
+    root = Path(polo.__file__).resolve().parent.parent
+    files = sorted({p for g in BEHAVIOUR_GLOBS for p in root.glob(g)
+                    if p.is_file() and "__pycache__" not in p.parts})
+    h = hashlib.sha256()
+    for p in files:
+        h.update(p.relative_to(root).as_posix().encode() + b"\0")
+        h.update(p.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
 
 
 def display_path(path) -> str:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import warnings
 from pathlib import Path
@@ -10,25 +11,26 @@ from pathlib import Path
 from polo.errors import DataFileError
 
 
-def _jsonable(obj):
+def jsonable(obj):
+    """A JSON-safe copy: numpy scalars/arrays as Python values, NaN floats as None."""
     import numpy as np
 
     if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
+        return {str(k): jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
+        return [jsonable(v) for v in obj]
     if isinstance(obj, np.generic):
-        return obj.item()
+        return jsonable(obj.item())
     if isinstance(obj, np.ndarray):
         return obj.tolist()
-    if isinstance(obj, float) and obj != obj:  # NaN -> null keeps the file strict JSON
+    if isinstance(obj, float) and not math.isfinite(obj):  # NaN/inf -> null: strict JSON
         return None
     return obj
 
 
 def append_jsonl(path: str | Path, record: dict) -> None:
     """Append one record and flush it to disk (a crash loses at most the record in flight)."""
-    line = json.dumps(_jsonable(record), separators=(",", ":"))
+    line = json.dumps(jsonable(record), separators=(",", ":"))
     with open(path, "a", encoding="utf-8") as f:
         f.write(line + "\n")
         f.flush()

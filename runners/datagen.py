@@ -27,7 +27,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from polo.episode import episode_seed
-from polo.errors import ConfigError, check_range
+from polo.errors import ConfigError, check_int, check_range
 from polo.learning.features import navigable_cells, path_cost_from_center, polonet_input
 from polo.learning.shards import read_shard, write_shard
 from polo.provenance import code_version
@@ -154,7 +154,7 @@ class DatagenRunner:
                               "exact POLo scorer (scorer=polo)")
         check_range("runner.episode_stride", episode_stride, 1)
         check_range("runner.snapshot_every", snapshot_every, 1)
-        check_range("runner.max_steps", max_steps, 1)
+        max_steps = check_int("runner.max_steps", max_steps, 1)
         check_range("runner.label_stride", label_stride, 1, 32)
         check_range("runner.min_labels", min_labels, 1)
         if label_cells is not None:
@@ -162,9 +162,9 @@ class DatagenRunner:
         check_range("runner.promising_cells", promising_cells, 0)
         check_range("runner.promising_radius", promising_radius, 0)
         check_range("runner.size", size, 16)
-        check_range("runner.num_shards", num_shards, 1)
-        check_range("runner.shard", shard, 0, num_shards - 1)
-        check_range("runner.shard_size", shard_size, 1)
+        num_shards = check_int("runner.num_shards", num_shards, 1)
+        shard = check_int("runner.shard", shard, 0, num_shards - 1)
+        shard_size = check_int("runner.shard_size", shard_size, 1)
         self.sim, self.detector, self.mapper, self.scorer = sim, detector, mapper, scorer
         self.agents = agent_list
         self.output_dir = Path(output_dir)

@@ -1,15 +1,25 @@
 """``runner=eval``: run N episodes of an agent; write ``episodes.jsonl`` and ``summary.json``.
 
 Resumable: finished episodes found in ``episodes.jsonl`` are skipped, so re-running the same
-command after a crash loses at most the episode in flight. A run directory belongs to one config:
-a different config pointed at the same directory is refused instead of mixing results.
+command after a crash loses at most the episode in flight. A run directory belongs to exactly one
+resolved config and one code version:
+
+* ``run_config.json`` holds the config; every record carries its hash (``config_hash``), so a
+  directory whose config file is missing or corrupt is still checked record by record, and a
+  different config pointed at it is refused instead of mixing results;
+* every record carries ``code_hash`` (:func:`polo.provenance.source_hash`); resuming with other
+  code is refused unless ``runner.accept_code_change=true``;
+* an advisory lock (``.lock``) keeps a second process from appending to the same directory;
+* ``run_request.json`` lists the episodes the latest command asked for, so the summary and the
+  results table agree on which episodes count and the table can mark a run as incomplete.
 """
 
 from __future__ import annotations
 
-import hashlib
+import errno
 import json
 import logging
+import os
 import time
 import traceback
 from pathlib import Path
@@ -17,29 +27,52 @@ from pathlib import Path
 from tqdm.auto import tqdm
 
 from polo.episode import run_episode
-from polo.errors import ConfigError, PoloError, check_choice, check_range
+from polo.errors import ConfigError, PoloError, check_choice, check_int, check_range
 from polo.metrics.episode import METRIC_KEYS, aggregate
-from polo.provenance import code_version
-from polo.results import append_jsonl, read_jsonl
+from polo.provenance import code_version, config_hash, display_path, source_hash, strip_config
+from polo.results import append_jsonl, jsonable, read_jsonl
 
 log = logging.getLogger(__name__)
 
-# config keys that may change between a run and its resumption
-RESUMABLE_KEYS = ("runner.episodes", "runner.progress", "runner.num_workers", "runner.output_dir",
-                  "runner.recorder", "runner.logger", "recorder", "logger")
+class RunDirLock:
+    """Advisory exclusive lock on ``<run dir>/.lock`` (``fcntl.flock``; released when the
+    process ends, however it ends). A second process on the same run dir gets a one-line error."""
+
+    def __init__(self, run_dir: Path):
+        self.path = Path(run_dir) / ".lock"
+        self._fd: int | None = None
+
+    def acquire(self) -> None:
+        import fcntl
+
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as exc:
+            other = os.pread(fd, 64, 0).decode(errors="replace").strip() or "?"
+            os.close(fd)
+            if exc.errno in (errno.EAGAIN, errno.EACCES, errno.EWOULDBLOCK):
+                raise PoloError(f"{display_path(self.path.parent)}: another process (pid "
+                                f"{other}) is running in this run dir; wait for it or choose "
+                                "another hydra.run.dir") from None
+            raise
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, str(os.getpid()).encode(), 0)
+        self._fd = fd
+
+    def release(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)  # closing the descriptor drops the flock
+            self._fd = None
 
 
-def _strip(cfg: dict) -> dict:
-    cfg = json.loads(json.dumps(cfg))
-    for key in RESUMABLE_KEYS:
-        node = cfg
-        parts = key.split(".")
-        for p in parts[:-1]:
-            node = node.get(p, {}) if isinstance(node, dict) else {}
-        if isinstance(node, dict):
-            node.pop(parts[-1], None)
-    cfg.pop("hydra", None)
-    return cfg
+def _os_error(path: Path, exc: OSError) -> PoloError:
+    """A one-line error for a results directory that cannot be written."""
+    why = {errno.ENOSPC: "no space left on the device", errno.EDQUOT: "disk quota exceeded",
+           errno.EROFS: "read-only file system", errno.EACCES: "permission denied",
+           errno.EPERM: "permission denied"}.get(exc.errno, exc.strerror or str(exc))
+    return PoloError(f"cannot write results to {display_path(path)}: {why} (episodes already "
+                     "written are kept; free space or fix permissions and re-run to resume)")
 
 
 class EvalRunner:
@@ -56,6 +89,8 @@ class EvalRunner:
         max_steps: override of the simulator's step limit (None = the simulator's).
         labels: names written into every record (agent, beta, detector).
         config: the resolved config, stored with the results.
+        accept_code_change: resume a run dir whose episodes came from other code (a different
+            ``code_hash``) instead of refusing; the summary then lists every code hash.
     """
 
     def __init__(
@@ -78,14 +113,15 @@ class EvalRunner:
         labels: dict | None = None,
         config: dict | None = None,
         seed: int = 0,
+        accept_code_change: bool = False,
     ):
         check_choice("runner.split", split, ("train", "val", "test"))
         if episodes is not None:
-            check_range("runner.episodes", episodes, 1)
-        check_range("runner.num_shards", num_shards, 1)
-        check_range("runner.shard", shard, 0, num_shards - 1)
+            episodes = check_int("runner.episodes", episodes, 1)
+        num_shards = check_int("runner.num_shards", num_shards, 1)
+        shard = check_int("runner.shard", shard, 0, num_shards - 1)
         if max_steps is not None:
-            check_range("runner.max_steps", max_steps, 1)
+            max_steps = check_int("runner.max_steps", max_steps, 1)
         check_range("runner.checked_distance", checked_distance, 0, lo_open=True)
         self.sim, self.detector, self.mapper, self.agent = sim, detector, mapper, agent
         self.recorder, self.logger = recorder, logger
@@ -97,45 +133,84 @@ class EvalRunner:
         self.labels = dict(labels or {})
         self.config = config or {}
         self.seed = seed
+        self.accept_code_change = bool(accept_code_change)
+        self._lock: RunDirLock | None = None
 
     # -- files -------------------------------------------------------------------------------
     @property
     def episodes_path(self) -> Path:
         return self.output_dir / "episodes.jsonl"
 
-    def _claim_dir(self) -> None:
-        """Store the config; refuse a directory that holds another config's results."""
-        self.output_dir.mkdir(parents=True, exist_ok=True)
+    def _claim_dir(self) -> list[dict]:
+        """Lock the run dir, check that its episodes (if any) are this config's and this code's,
+        store the config; return the episodes already recorded."""
+        try:
+            self.output_dir.mkdir(parents=True, exist_ok=True)
+            self._lock = RunDirLock(self.output_dir)
+            self._lock.acquire()
+        except OSError as exc:
+            raise _os_error(self.output_dir, exc) from None
+        where = display_path(self.output_dir)
         cfg_path = self.output_dir / "run_config.json"
-        mine = _strip(self.config)
+        mine = strip_config(self.config)
+        self._config_hash = config_hash(self.config)
+        done, _ = read_jsonl(self.episodes_path, repair=True)
+        theirs = None
         if cfg_path.exists():
             try:
-                theirs = json.loads(cfg_path.read_text())
+                theirs = strip_config(json.loads(cfg_path.read_text()))
             except ValueError:
-                raise PoloError(f"{cfg_path}: corrupt run config; remove it or choose another "
-                                "hydra.run.dir") from None
-            if _strip(theirs) != mine and self.episodes_path.exists():
-                raise ConfigError(
-                    "hydra.run.dir",
-                    f"{self.output_dir} holds results of a different config; choose another "
-                    "hydra.run.dir (results are never mixed or overwritten)",
-                )
-        cfg_path.write_text(json.dumps(mine, indent=1, sort_keys=True))
-        # every record names the exact config (run_config.json) it was produced with
-        self._config_hash = hashlib.sha256(
-            json.dumps(mine, sort_keys=True).encode()).hexdigest()[:16]
+                log.warning("%s: corrupt run_config.json; checking the records instead", where)
+        if done:
+            if theirs is not None and theirs != mine:
+                raise ConfigError("hydra.run.dir", f"{where} holds results of a different "
+                                  "config; choose another hydra.run.dir (results are never "
+                                  "mixed or overwritten)")
+            foreign = [r for r in done if r.get("config_hash") != self._config_hash]
+            # legacy records without a hash are trusted only with a matching run_config.json
+            if any(r.get("config_hash") is not None or theirs is None for r in foreign):
+                raise ConfigError("hydra.run.dir", f"{where} holds {len(foreign)} episode(s) "
+                                  "of another config (their config_hash differs); choose "
+                                  "another hydra.run.dir (results are never mixed)")
+            mine_code = source_hash()
+            other = sorted({str(r.get("code_hash")) for r in done
+                            if r.get("code_hash") != mine_code})
+            if other and not self.accept_code_change:
+                raise ConfigError("runner.accept_code_change", f"{where} holds episodes of "
+                                  f"other code (code_hash {', '.join(other)}; this code is "
+                                  f"{mine_code}); resume in a new hydra.run.dir, or pass "
+                                  "runner.accept_code_change=true to mix them")
+        try:
+            tmp = cfg_path.with_suffix(".json.tmp")
+            tmp.write_text(json.dumps(mine, indent=1, sort_keys=True))
+            tmp.replace(cfg_path)
+        except OSError as exc:
+            raise _os_error(self.output_dir, exc) from None
+        return done
 
     def _episode_list(self):
         eps = self.sim.episodes(self.split, self.episodes)
+        if self.episodes is not None and len(eps) < self.episodes:
+            raise ConfigError("runner.episodes", f"{self.episodes} requested but the "
+                              f"{self.split} split has {len(eps)} episodes")
         return [e for i, e in enumerate(eps) if i % self.num_shards == self.shard]
 
     # -- main --------------------------------------------------------------------------------
     def run(self) -> dict:
-        self._claim_dir()
-        done, _ = read_jsonl(self.episodes_path, repair=True)
+        try:
+            return self._run()
+        finally:
+            if self._lock is not None:
+                self._lock.release()
+
+    def _run(self) -> dict:
+        done = self._claim_dir()
         done_ids = {r["episode_id"] for r in done}
         todo_all = self._episode_list()
         wanted = {e.episode_id for e in todo_all}
+        self._write_json("run_request.json", {
+            "split": self.split, "shard": self.shard, "num_shards": self.num_shards,
+            "episodes": self.episodes, "episode_ids": [e.episode_id for e in todo_all]})
         todo = [e for e in todo_all if e.episode_id not in done_ids]
         if done_ids & wanted:
             log.info("resuming: %d of %d episodes already done", len(done_ids & wanted),
@@ -156,8 +231,12 @@ class EvalRunner:
                     checked_distance=self.checked_distance, seed=self.seed,
                 )
                 record = {**self.labels, **res, "code_version": code_version(),
-                          "config_hash": self._config_hash, "finished_at": t0}
-                append_jsonl(self.episodes_path, record)
+                          "code_hash": source_hash(), "config_hash": self._config_hash,
+                          "finished_at": t0}
+                try:
+                    append_jsonl(self.episodes_path, record)
+                except OSError as exc:
+                    raise _os_error(self.output_dir, exc) from None
                 results.append(record)
                 if self.logger is not None:
                     self.logger.log({f"episode/{k}": float(record[k]) for k in METRIC_KEYS},
@@ -165,6 +244,10 @@ class EvalRunner:
                 s = sum(r["success"] for r in results) / len(results)
                 bar.set_postfix(success=f"{s:.2f}", steps_s=f"{res['steps_per_s']:.0f}")
             summary = self.write_summary(results)
+            m = summary["metrics"]
+            print(f"{self.labels.get('agent', 'eval')}: {len(results)} episodes ({self.split}), "
+                  f"success {100 * m['success']['mean']:.1f}%, SPL {m['spl']['mean']:.3f}; "
+                  f"results in {display_path(self.output_dir)}/summary.json", flush=True)
             if self.logger is not None:
                 flat = {f"summary/{k}": v["mean"] for k, v in summary["metrics"].items()
                         if isinstance(v, dict)}
@@ -174,11 +257,23 @@ class EvalRunner:
             return summary
         except BaseException:
             exit_code = 1
-            (self.output_dir / "error.txt").write_text(traceback.format_exc())
+            try:
+                (self.output_dir / "error.txt").write_text(traceback.format_exc())
+            except OSError:
+                pass  # a full or read-only disk: the error itself is reported by the caller
             raise
         finally:
             if self.logger is not None:
                 self.logger.finish(exit_code)
+
+    def _write_json(self, name: str, obj) -> None:
+        """Write ``obj`` as strict JSON (NaN -> null), atomically (tmp file + rename)."""
+        tmp = self.output_dir / f"{name}.tmp"
+        try:
+            tmp.write_text(json.dumps(jsonable(obj), indent=1, default=str, allow_nan=False))
+            tmp.replace(self.output_dir / name)
+        except OSError as exc:
+            raise _os_error(self.output_dir, exc) from None
 
     def write_summary(self, results: list[dict]) -> dict:
         agg = aggregate(results)
@@ -192,10 +287,9 @@ class EvalRunner:
             # convenience: plain means at top level
             **{k: agg[k]["mean"] for k in METRIC_KEYS},
             "code_version": code_version(),
+            "code_hashes": sorted({str(r.get("code_hash")) for r in results}),
             "config_hash": getattr(self, "_config_hash", None),
             "config": self.config,
         }
-        tmp = self.output_dir / "summary.json.tmp"
-        tmp.write_text(json.dumps(summary, indent=1, default=str).replace("NaN", "null"))
-        tmp.replace(self.output_dir / "summary.json")
+        self._write_json("summary.json", summary)
         return summary

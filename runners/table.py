@@ -2,9 +2,10 @@
 
     python run.py runner=table runner.sweep_dir=multirun/paper_table
 
-Every run dir's ``episodes.jsonl`` is read; shards of one (agent, beta, detector, split) merge into
-one row, duplicate episode ids count once, corrupt trailing lines are reported and skipped, and
-jobs that left an ``error.txt`` are listed as failed. The same runner is called by
+Every run dir's ``episodes.jsonl`` is read; shards of one config merge into one row (runs that
+differ in any other key are separate rows, labelled by what differs), duplicate episode ids count
+once, corrupt trailing lines are reported and skipped, jobs that left an ``error.txt`` are listed
+as failed and runs missing requested episodes as incomplete. The same runner is called by
 ``polo.callbacks.TableCallback`` at the end of every multirun.
 """
 
@@ -30,6 +31,8 @@ class TableRunner:
             agent to its display name, ``order`` lists agents in table order, ``rows`` holds
             ``{agent, beta, detector, success, spl, e_d, cp_d}`` entries (unknown ones omitted).
         plot: write ``curves.png``.
+        accept_code_change: build rows whose episodes came from different code (``code_hash``)
+            instead of refusing.
         config: the resolved config (set by run.py; unused).
     """
 
@@ -40,6 +43,7 @@ class TableRunner:
         output_dir: str | None = None,
         paper: dict | None = None,
         plot: bool = True,
+        accept_code_change: bool = False,
         config: dict | None = None,
     ):
         if sweep_dir is None or str(sweep_dir) in ("", "???"):
@@ -52,10 +56,12 @@ class TableRunner:
             raise ConfigError("runner.paper", f"expected a mapping, got {type(paper).__name__}")
         self.paper = paper or {}
         self.plot = plot
+        self.accept_code_change = bool(accept_code_change)
         self.config = config or {}
 
     def run(self) -> dict:
-        table = build_table(self.sweep_dir, beta_free=list(self.paper.get("beta_free") or []))
+        table = build_table(self.sweep_dir, beta_free=list(self.paper.get("beta_free") or []),
+                            accept_code_change=self.accept_code_change)
         order = list(self.paper.get("order") or [])
         self.output_dir.mkdir(parents=True, exist_ok=True)
         files = {"table.md": to_markdown(table, self.paper, order),

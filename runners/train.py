@@ -18,7 +18,7 @@ from pathlib import Path
 import torch
 from lightning.pytorch.callbacks import Callback
 
-from polo.errors import ConfigError, check_choice, check_range
+from polo.errors import ConfigError, check_choice, check_int, check_range
 from polo.learning.checkpoint import load_checkpoint, save_checkpoint
 from polo.learning.precision import lightning_precision
 from polo.learning.system import PoloNetSystem
@@ -130,15 +130,15 @@ class TrainRunner:
         seed: int = 0,
         config: dict | None = None,
     ):
-        check_range("runner.max_epochs", max_epochs, 1)
+        max_epochs = check_int("runner.max_epochs", max_epochs, 1)
         if max_steps != -1:
-            check_range("runner.max_steps", max_steps, 1)
+            max_steps = check_int("runner.max_steps", max_steps, 1)
         if max_time_min is not None:
             check_range("runner.max_time_min", max_time_min, 0, lo_open=True)
         check_choice("runner.accelerator", accelerator, ("cpu", "gpu", "cuda", "mps", "auto"))
-        check_range("runner.num_nodes", num_nodes, 1)
+        num_nodes = check_int("runner.num_nodes", num_nodes, 1)
         if num_threads is not None:
-            check_range("runner.num_threads", num_threads, 1)
+            num_threads = check_int("runner.num_threads", num_threads, 1)
         if not isinstance(net, torch.nn.Module):
             raise ConfigError("runner.net", f"expected a torch module, got {type(net).__name__}")
         self.net, self.data, self.logger = net, data, logger
@@ -152,11 +152,7 @@ class TrainRunner:
         self.precision = lightning_precision(str(precision), accelerator)
         self.check_val_every_n_epoch = check_val_every_n_epoch
         if val_check_interval is not None:
-            check_range("runner.val_check_interval", val_check_interval, 1)
-            if isinstance(val_check_interval, float) and not val_check_interval.is_integer():
-                raise ConfigError("runner.val_check_interval",
-                                  f"expected a whole number of steps, got {val_check_interval}")
-            val_check_interval = int(val_check_interval)
+            val_check_interval = check_int("runner.val_check_interval", val_check_interval, 1)
         self.val_check_interval = val_check_interval
         self.log_every_n_steps = log_every_n_steps
         check_choice("runner.monitor", monitor, ("val/regret", "val/mae", "val/rank"))

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from polo.errors import ConfigError, check_choice, check_range
+from polo.errors import ConfigError, check_choice, check_int, check_range
 
 log = logging.getLogger(__name__)
 
@@ -246,8 +246,8 @@ class TrainRLRunner:
         check_choice("runner.start_method", start_method, ("forkserver", "spawn", "fork"))
         check_choice("runner.split", split, ("train", "val", "test"))
         if episodes is not None:
-            check_range("runner.episodes", episodes, 1)
-        check_range("runner.max_steps", max_steps, 1)
+            episodes = check_int("runner.episodes", episodes, 1)
+        max_steps = check_int("runner.max_steps", max_steps, 1)
         check_range("runner.success_reward", success_reward, 0)
         check_range("runner.slack_reward", slack_reward, 0)
         check_range("runner.obs_width", obs_width, 1)

@@ -59,7 +59,7 @@ def test_joblib_two_jobs_shards_merge_into_one_row(tmp_path):
 def test_failed_job_is_listed_and_sweep_goes_on(tmp_path):
     r = run("-m", "agent=random", "runner.episodes=1", "runner.max_steps=20,0",
             "runner.progress=false", f"hydra.sweep.dir={tmp_path}")
-    assert r.returncode == 0, r.stderr[-3000:]
+    assert r.returncode == 1, r.stderr[-3000:]  # the sweep finishes, then reports the failure
     assert (tmp_path / "agent=random,runner.max_steps=0" / "error.txt").exists()
     md = (tmp_path / "table.md").read_text()
     assert "## Failed jobs" in md and "runner.max_steps=0" in md and "runner.max_steps" in md
@@ -88,13 +88,22 @@ def test_submitit_local_launcher(tmp_path):
 
 
 @pytest.mark.slow
-def test_default_timestamped_sweep_dir_gets_table(tmp_path):
-    # what a user types (python run.py -m agent=...), shrunk; the sweep dir is multirun/<time>
-    r = run("-m", "agent=fbe,random", "runner.episodes=1", "runner.max_steps=20",
-            "runner.progress=false", cwd=tmp_path)
+def test_default_sweep_dir_gets_table_and_is_resumable(tmp_path):
+    # what a user types (python run.py -m agent=...), shrunk; the default sweep dir is named after
+    # the command, so typing it again resumes there
+    args = ("-m", "agent=fbe,random", "runner.episodes=1", "runner.max_steps=20",
+            "runner.progress=false")
+    r = run(*args, cwd=tmp_path)
     assert r.returncode == 0, r.stderr[-3000:]
     [sweep] = list((tmp_path / "multirun").iterdir())
+    assert sweep.name == ("agent=fbe,random,runner.episodes=1,runner.max_steps=20,"
+                          "runner.progress=false")
     names = sorted(d.name for d in sweep.iterdir() if d.is_dir())
     assert names == ["agent=fbe,runner.max_steps=20", "agent=random,runner.max_steps=20"]
     assert_table_files(sweep)
     assert {row["agent"] for row in table_rows(sweep)} == {"fbe", "random"}
+    first = {n: (sweep / n / "episodes.jsonl").read_bytes() for n in names}
+    r = run(*args, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert len(list((tmp_path / "multirun").iterdir())) == 1
+    assert {n: (sweep / n / "episodes.jsonl").read_bytes() for n in names} == first

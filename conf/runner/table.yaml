@@ -8,4 +8,5 @@ defaults:
 _target_: runners.table.TableRunner
 sweep_dir: ???       # the Hydra sweep dir to read
 output_dir: null     # null = write into the sweep dir
+accept_code_change: false  # true: build rows whose episodes came from different code
 plot: true           # curves.png (explored / checked area vs step, the paper's Figure 3)

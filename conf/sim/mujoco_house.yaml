@@ -21,6 +21,9 @@ render_rgb: false            # also render RGB (needs GL) for recordings
 raycast_threads: 2           # threads splitting the rays of backend=raycast
 success_distance: 1.0        # success: STOP within this horizontal distance of a goal, in view, m
 min_start_distance: 3.0      # min geodesic from the start pose to the success region, m
+start_clearance: 0.25        # m, min distance from the start to any obstacle: the planner inflates
+                             # obstacles by robot_radius + its margin (0.20), plus half a 0.1 m cell
+min_start_area: 4.0          # m^2, min area of the start's connected region of such cells
 nav_resolution: 0.05         # navigability / geodesic grid cell size, m
 goal_categories: null        # restrict goal object categories (list), null = all
 num_test_houses: 12          # houses of the fixed test split (seeds from 10000)

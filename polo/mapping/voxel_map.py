@@ -18,6 +18,7 @@ counts) or recomputed only for columns the last frames changed.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -60,6 +61,19 @@ class Grid3DSpec:
             ],
             axis=-1,
         )
+
+
+# bytes of the per-voxel arrays (log-odds f4, probability delta f4, stamp u1) and per-column ones
+BYTES_PER_VOXEL = 9
+BYTES_PER_COLUMN = 14
+
+
+def physical_memory() -> int:
+    """This machine's RAM in bytes (0 when unknown)."""
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):
+        return 0
 
 
 class Voxel3DMapper:
@@ -157,6 +171,13 @@ class Voxel3DMapper:
         self.nx = int(round(extent_x / voxel_size))
         self.ny = int(round(extent_y / voxel_size))
         self.nz = int(round(height / voxel_size))
+        need = self.nz * self.ny * self.nx * BYTES_PER_VOXEL + self.ny * self.nx * BYTES_PER_COLUMN
+        ram = physical_memory()
+        if ram and need > ram:
+            raise ConfigError(k + "extent_x", f"a {self.nx} x {self.ny} x {self.nz} voxel map "
+                              f"needs up to {need / 2**30:.1f} GiB, more than this machine's "
+                              f"{ram / 2**30:.1f} GiB; lower {k}extent_x / {k}extent_y / "
+                              f"{k}height or raise {k}voxel_size")
         self.max_range = None if max_range is None else float(max_range)
         self.l_hit = float(logit(p_hit))
         self.l_miss = float(logit(p_miss))

@@ -1,10 +1,15 @@
-"""The results table (DESIGN sections 9, 10): a sweep directory -> rows of aggregated metrics.
+"""The results table: a sweep directory -> rows of aggregated metrics.
 
 A sweep dir holds one run dir per job, each with an ``episodes.jsonl``. Records are grouped into
-rows by (agent, beta, detector, split), so episode shards of one row (``runner.shard``) merge into
-one row; an episode id seen twice in a row counts once. Run dirs with an ``error.txt`` are listed
-as failed, never silently dropped. Algorithms here return data; the files are written by
-``runners/table.py``.
+rows by (agent, beta, detector, split) *and the rest of the run's config*: episode shards of one
+config (``runner.shard``) merge into one row, while runs that differ in any other key (for example
+``agent.lambda_`` or ``runner.max_steps``) are separate rows, labelled by the keys that differ.
+An episode id seen twice in a row counts once. Only the episodes of each run's latest request
+(``run_request.json``) count, so the table agrees with the run's ``summary.json``; a run missing
+some of them is marked incomplete. Run dirs with an ``error.txt`` are listed as failed, never
+silently dropped. A row whose episodes come from different code (``code_hash``) is refused unless
+``accept_code_change``. Paper numbers are shown for test-split rows only. Algorithms here return
+data; the files are written by ``runners/table.py``.
 """
 
 from __future__ import annotations
@@ -20,9 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-from polo.errors import DataFileError
+from polo.errors import ConfigError, DataFileError
 from polo.metrics.episode import mean_ci95
-from polo.provenance import display_path
+from polo.provenance import display_path, strip_config
 from polo.results import read_jsonl
 
 # (record key, column title, scale, decimals): the paper's columns
@@ -55,6 +60,14 @@ class RunDir:
     records: list[dict] = field(default_factory=list)
     corrupt_lines: list[int] = field(default_factory=list)
     error: str | None = None  # last line of error.txt (or why the results file is unreadable)
+    config: dict | None = None  # flattened run_config.json without the shard keys (None: absent)
+    requested: list[str] | None = None  # episode ids of the latest request (None: unknown)
+
+    @property
+    def missing(self) -> list[str]:
+        """Requested episodes without a record."""
+        have = {r.get("episode_id") for r in self.records}
+        return [e for e in (self.requested or []) if e not in have]
 
 
 @dataclass
@@ -69,10 +82,24 @@ class Row:
     run_dirs: list[str] = field(default_factory=list)
     duplicates: int = 0
     failed: bool = False  # some run dir of this row has an error.txt
+    variant: str = ""  # hash of the run config beyond the key ("" = unknown)
+    label: str = ""  # the config keys that set this row apart from rows of the same key
+    config: dict = field(default_factory=dict)
+    missing: int = 0  # requested episodes not recorded (incomplete runs)
+    not_requested: int = 0  # recorded episodes outside the latest request (not counted)
+    code_hashes: set = field(default_factory=set)
 
     @property
     def key(self) -> RowKey:
         return (self.agent, self.beta, self.detector, self.split)
+
+    @property
+    def status(self) -> str:
+        if self.failed:
+            return "failed"
+        if self.missing:
+            return f"incomplete ({len(self.episodes)} of {len(self.episodes) + self.missing})"
+        return "ok"
 
     def metric(self, key: str, scale: float = 1.0) -> tuple[float, float]:
         m, h = mean_ci95([float(r[key]) for r in self.episodes if r.get(key) is not None])
@@ -139,8 +166,41 @@ def find_run_dirs(sweep_dir: Path, exclude: Path | None = None) -> list[RunDir]:
                 run.records, run.corrupt_lines = read_jsonl(d / "episodes.jsonl")
             except DataFileError as exc:
                 run.error = run.error or str(exc)
+        run.config = _run_config(d)
+        try:
+            run.requested = [str(e) for e in
+                             json.loads((d / "run_request.json").read_text())["episode_ids"]]
+        except (OSError, ValueError, KeyError, TypeError):
+            run.requested = None
         out.append(run)
     return out
+
+
+# keys that differ between the shards of one row, or that never change a result
+_SHARD_KEYS = ("runner.shard", "runner.num_shards", "runner.labels.beta")
+
+
+def _flatten(node, prefix: str = "") -> dict:
+    if isinstance(node, dict):
+        out = {}
+        for k, v in node.items():
+            out.update(_flatten(v, f"{prefix}{k}."))
+        return out
+    return {prefix[:-1]: json.dumps(node, sort_keys=True) if isinstance(node, list) else node}
+
+
+def _run_config(run_dir: Path) -> dict | None:
+    try:
+        cfg = json.loads((run_dir / "run_config.json").read_text())
+    except (OSError, ValueError):
+        return None
+    flat = _flatten(strip_config(cfg))
+    return {k: v for k, v in flat.items() if k not in _SHARD_KEYS}
+
+
+def incomplete_runs(runs: list[RunDir]) -> list[RunDir]:
+    """Runs (without an error) that recorded only part of their latest request."""
+    return [r for r in runs if r.error is None and r.missing]
 
 
 def _row_split(run: RunDir, record: dict) -> str:
@@ -153,38 +213,86 @@ def _row_split(run: RunDir, record: dict) -> str:
 
 
 def build_table(sweep_dir: str | Path, *, exclude: str | Path | None = None,
-                beta_free: tuple[str, ...] | list[str] = ()) -> Table:
+                beta_free: tuple[str, ...] | list[str] = (),
+                accept_code_change: bool = False) -> Table:
     """Group every run dir's episodes into rows (shards merged, duplicate episode ids dropped).
     Agents in ``beta_free`` ignore beta (Max Coverage, Max Object Prob.): their rows carry none,
-    whatever ``agent.beta`` the run recorded."""
+    whatever ``agent.beta`` the run recorded (and it does not set their rows apart)."""
     beta_free = set(beta_free)
     sweep_dir = Path(sweep_dir)
     runs = find_run_dirs(sweep_dir, Path(exclude) if exclude else None)
-    rows: dict[RowKey, Row] = {}
-    seen: dict[RowKey, set] = {}
+    rows: dict[tuple, Row] = {}
+    seen: dict[tuple, set] = {}
     for run in runs:
+        wanted = set(run.requested) if run.requested is not None else None
         for rec in run.records:
             agent = str(rec.get("agent", "?"))
             key = (agent, None if agent in beta_free else _beta(rec.get("beta")),
                    str(rec.get("detector", "?")), _row_split(run, rec))
-            row = rows.setdefault(key, Row(*key))
-            ids = seen.setdefault(key, set())
+            cfg = dict(run.config or {})
+            if agent in beta_free:
+                cfg.pop("agent.beta", None)
+            variant = (_digest(cfg) if run.config is not None
+                       else str(rec.get("config_hash") or ""))
+            row = rows.setdefault((*key, variant), Row(*key, variant=variant, config=cfg))
+            ids = seen.setdefault((*key, variant), set())
             rel = str(run.path.relative_to(sweep_dir)) or "."
             if rel not in row.run_dirs:
                 row.run_dirs.append(rel)
-            row.failed |= run.error is not None
+                row.failed |= run.error is not None
+                row.missing += len(run.missing) if run.error is None else 0
             eid = rec.get("episode_id")
+            if wanted is not None and eid not in wanted:
+                row.not_requested += 1
+                continue
             if eid in ids:
                 row.duplicates += 1
                 continue
             ids.add(eid)
             row.episodes.append(rec)
+            if rec.get("code_hash"):
+                row.code_hashes.add(str(rec["code_hash"]))
+    out = list(rows.values())
+    _label_variants(out)
+    mixed = [r for r in out if len(r.code_hashes) > 1]
+    if mixed and not accept_code_change:
+        r = mixed[0]
+        raise ConfigError("runner.accept_code_change", f"{len(mixed)} row(s) mix episodes of "
+                          f"different code, e.g. {r.agent} beta={_fmt_beta(r.beta)} "
+                          f"{r.detector} {r.split} (code_hash {', '.join(sorted(r.code_hashes))}"
+                          f"; run dirs {', '.join(r.run_dirs)}); re-run them with one code "
+                          "version or pass runner.accept_code_change=true")
     return Table(
-        rows=list(rows.values()),
+        rows=out,
         failed=[r for r in runs if r.error is not None],
         corrupt=[r for r in runs if r.corrupt_lines],
         sweep_dir=sweep_dir,
     )
+
+
+def _digest(cfg: dict) -> str:
+    import hashlib
+
+    return hashlib.sha256(json.dumps(cfg, sort_keys=True, default=str).encode()).hexdigest()[:12]
+
+
+def _label_variants(rows: list[Row]) -> None:
+    """Rows sharing (agent, beta, detector, split) get a label of the config keys whose values
+    differ between them (``agent.lambda_=0.2, runner.max_steps=300``)."""
+    groups: dict[RowKey, list[Row]] = {}
+    for r in rows:
+        groups.setdefault(r.key, []).append(r)
+    for group in groups.values():
+        if len(group) < 2:
+            continue
+        keys = sorted({k for r in group for k in r.config})
+        differ = [k for k in keys if len({json.dumps(r.config.get(k), default=str)
+                                          for r in group}) > 1]
+        for r in group:
+            parts = [f"{k}={r.config.get(k)}" for k in differ[:4]]
+            if len(differ) > 4:
+                parts.append(f"+{len(differ) - 4} more")
+            r.label = ", ".join(parts) if parts else f"config {r.variant or '?'}"
 
 
 def order_rows(rows: list[Row], order: list[str] | None) -> list[Row]:
@@ -200,7 +308,10 @@ def order_rows(rows: list[Row], order: list[str] | None) -> list[Row]:
 
 # -- paper numbers -------------------------------------------------------------------------------
 def paper_lookup(paper: dict | None, row: Row) -> dict:
-    """The paper's numbers for a row: ``{metric: value}``; unknown metrics are absent."""
+    """The paper's numbers for a row: ``{metric: value}``; unknown metrics are absent. Only a
+    test-split row with the paper's settings (no variant label) is compared with the paper."""
+    if row.split != "test" or row.label:
+        return {}
     for p in (paper or {}).get("rows", []) or []:
         if (p.get("agent") == row.agent and _beta(p.get("beta")) == row.beta
                 and p.get("detector", "detic_like") == row.detector):
@@ -259,7 +370,8 @@ def to_markdown(table: Table, paper: dict | None = None, order: list[str] | None
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         p = paper_lookup(paper, r)
-        name = display_name(paper, r.agent) + (" (failed job)" if r.failed else "")
+        name = display_name(paper, r.agent) + (f" [{r.label}]" if r.label else "")
+        name += "" if r.status == "ok" else f" ({r.status})"
         cells = [name, _fmt_beta(r.beta), r.detector, r.split, str(len(r.episodes))]
         cells += [_fmt(*r.metric(k, s), d) for k, _, s, d in COLUMNS]
         cells += [f"{p[k]:.{d}f}" if k in p else "n/a" for k, _, _, d in COLUMNS]
@@ -293,7 +405,7 @@ def to_markdown(table: Table, paper: dict | None = None, order: list[str] | None
 
 
 def to_csv(table: Table, paper: dict | None = None, order: list[str] | None = None) -> str:
-    fields = ["agent", "name", "beta", "detector", "split", "episodes", "status"]
+    fields = ["agent", "name", "beta", "detector", "split", "episodes", "status", "variant"]
     for k, _, _, _ in COLUMNS:
         fields += [f"{k}_mean", f"{k}_ci95"]
     fields += [f"paper_{k}" for k, _, _, _ in COLUMNS] + ["duplicates", "run_dirs"]
@@ -309,7 +421,7 @@ def to_csv(table: Table, paper: dict | None = None, order: list[str] | None = No
         rec = {"agent": r.agent, "name": display_name(paper, r.agent),
                "beta": "" if r.beta is None else f"{r.beta:g}", "detector": r.detector,
                "split": r.split, "episodes": len(r.episodes),
-               "status": "failed" if r.failed else "ok", "duplicates": r.duplicates,
+               "status": r.status, "variant": r.label, "duplicates": r.duplicates,
                "run_dirs": ";".join(r.run_dirs)}
         for k, _, s, _ in COLUMNS:
             m, h = r.metric(k, s)

@@ -24,6 +24,15 @@ import math
 import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+# MuJoCo refuses to import at all with an unknown MUJOCO_GL, which would also break the GL-free
+# raycast backend: import it with GL disabled and report the bad value when a GL camera is asked
+# for (sim.backend=egl).
+VALID_MUJOCO_GL = ("egl", "osmesa", "glx", "glfw", "enable", "enabled", "on", "true", "1", "",
+                   "disable", "disabled", "off", "false", "0")
+BAD_MUJOCO_GL = (os.environ["MUJOCO_GL"]
+                 if os.environ["MUJOCO_GL"].lower().strip() not in VALID_MUJOCO_GL else None)
+if BAD_MUJOCO_GL is not None:
+    os.environ["MUJOCO_GL"] = "disable"
 
 from collections import OrderedDict  # noqa: E402
 from concurrent.futures import ThreadPoolExecutor  # noqa: E402
@@ -345,6 +354,10 @@ class _GLCamera:
     """One OpenGL pass gives depth and segmentation (MuJoCo's id-colour mode); RGB on request."""
 
     def __init__(self, compiled: CompiledHouse, camera: CameraSpec, gl: object | None = None):
+        if BAD_MUJOCO_GL is not None:
+            raise ConfigError("MUJOCO_GL", f"unknown value {BAD_MUJOCO_GL!r} (use egl, osmesa "
+                              "or glfw), so sim.backend=egl has no OpenGL; fix MUJOCO_GL or use "
+                              "sim.backend=raycast")
         from mujoco import gl_context
 
         model = compiled.model
@@ -498,6 +511,7 @@ class _HouseState:
     floor: np.ndarray
     navigable: np.ndarray
     truths: dict[tuple[str, str], EpisodeTruth | None] = field(default_factory=dict)
+    start_ok: np.ndarray | None = None  # cells an episode may start from (see start_cells)
 
 
 class MujocoHouseSim:
@@ -518,6 +532,8 @@ class MujocoHouseSim:
         raycast_threads: int = 2,
         success_distance: float = 1.0,
         min_start_distance: float = 3.0,
+        start_clearance: float = 0.25,
+        min_start_area: float = 4.0,
         nav_resolution: float = 0.05,
         goal_categories: list[str] | None = None,
         num_test_houses: int = 12,
@@ -554,6 +570,8 @@ class MujocoHouseSim:
         check_range("sim.raycast_threads", raycast_threads, 1, 64)
         check_range("sim.success_distance", success_distance, 0.0, 10.0, lo_open=True)
         check_range("sim.min_start_distance", min_start_distance, 0.0)
+        check_range("sim.start_clearance", start_clearance, robot_radius, 2.0)
+        check_range("sim.min_start_area", min_start_area, 0.0, 400.0)
         check_range("sim.nav_resolution", nav_resolution, 0.01, 0.5)
         check_range("sim.num_test_houses", num_test_houses, 1)
         check_range("sim.num_test_episodes", num_test_episodes, 1)
@@ -592,6 +610,8 @@ class MujocoHouseSim:
         self.raycast_threads = int(raycast_threads)
         self.success_distance = float(success_distance)
         self.min_start_distance = float(min_start_distance)
+        self.start_clearance = float(start_clearance)
+        self.min_start_area = float(min_start_area)
         self.nav_resolution = float(nav_resolution)
         self.goal_categories = tuple(goal_categories) if goal_categories else OBJECT_CATEGORIES
         self.num_test_houses = int(num_test_houses)
@@ -705,6 +725,14 @@ class MujocoHouseSim:
             if len(cells) == 0:
                 continue
             c = int(cells[rng.integers(len(cells))])
+            start_ok = self.start_cells(house_seed).ravel()
+            if not start_ok[c]:
+                # redrawn among the starts agents can plan from (the first draw is kept when it
+                # is one, so those episodes are unchanged)
+                cells = cells[start_ok[cells]]
+                if len(cells) == 0:
+                    continue
+                c = int(cells[rng.integers(len(cells))])
             iy, ix = divmod(c, st.grid.nx)
             x, y = st.grid.cell_to_world(iy, ix)
             yaw = float(rng.uniform(-math.pi, math.pi))
@@ -721,6 +749,33 @@ class MujocoHouseSim:
                 shortest_path=float(truth.geodesic[iy, ix]),
             )
         return None
+
+    def start_cells(self, house_seed: int) -> np.ndarray:
+        """Cells an episode may start from: at least ``start_clearance`` from every obstacle
+        (the planner inflates obstacles by about the robot radius, so a start hugging a wall
+        leaves it no free cell), in a connected region of such cells of at least
+        ``min_start_area`` m^2 (no start in a pocket the agents cannot leave)."""
+        from scipy import ndimage
+
+        st = self.load_house(house_seed)
+        if st.start_ok is None:
+            clear = navigability(st.compiled.house.obstacles, st.grid, self.start_clearance,
+                                 st.floor)
+            lab, _ = ndimage.label(clear, structure=np.ones((3, 3), bool))
+            area = np.bincount(lab.ravel()) * st.grid.resolution ** 2
+            big = area >= self.min_start_area
+            big[0] = False
+            st.start_ok = clear & big[lab]
+        return st.start_ok
+
+    def start_clearance_of(self, episode: EpisodeSpec) -> float:
+        """Distance (m) from an episode's start to the nearest obstacle footprint."""
+        st = self.load_house(episode.house_seed)
+        obs = np.asarray(st.compiled.house.obstacles, dtype=np.float64).reshape(-1, 4)
+        if len(obs) == 0:
+            return math.inf
+        xy = np.array([[episode.start.x, episode.start.y]])
+        return float(np.sqrt(disc_clearance_sq(xy, obs).min()))
 
     def house_episodes(
         self, house_seed: int, count: int = 1, split: str = "custom"
