@@ -3,8 +3,8 @@
     python benchmarks/agent_loop.py [--agents fbe,polo_r,...] [--episodes 2] [--max-steps 300]
     python benchmarks/agent_loop.py --profile [--agents max_coverage] [--top 25]
 
-Runs on one core by default (numba/torch/BLAS threads = 1), as the target is stated (DESIGN
-section 12: must >= 40 steps/s, aim >= 100; the home-robot OVMM baseline runs about 24). Prints a
+Runs on one core by default (numba/torch/BLAS threads = 1), as the speed target is stated
+(must >= 60 steps/s, aim >= 100; the home-robot OVMM baseline runs about 24). Prints a
 per-component breakdown (ms per step) and, on the last line, one JSON object.
 
 ``polo_exact`` (exact POLo on every reachable cell, the reference POLoNet approximates) is

@@ -1,4 +1,4 @@
-"""Detection rate vs distance per goal category for ``detector=detic_like`` (DESIGN section 4).
+"""Detection rate vs distance per goal category for ``detector=detic_like``.
 
 An object of the category's typical size stands on a 0.75 m table; the camera (default
 CameraSpec, 120x160 simulated, 480x640 real) looks at it from a horizontal distance d with a

@@ -1,4 +1,4 @@
-"""Mapping update time for one 120x160 depth frame vs OctoMap (DESIGN section 12).
+"""Mapping update time for one 120x160 depth frame vs OctoMap.
 
 A closed 7 m x 7 m room (walls, floor, table, counter, couch, boxes) is ray cast analytically
 (``polo.mapping.synthetic``) along a short trajectory. For each frame, in the same process and

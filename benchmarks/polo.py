@@ -1,4 +1,4 @@
-"""Benchmark: POLo exact (paper eq. 3) on a 192 x 192 x 15 grid, 10 m range (DESIGN section 12).
+"""Benchmark: POLo exact (paper eq. 3) on a 192 x 192 x 15 grid, 10 m range.
 
 Times our numba scorer for 150 candidates (POLo-R) and for every navigable cell (dense POLoNet
 labels), side by side in the same run with two peers computing the same definition on the same ray
@@ -10,7 +10,7 @@ set (640 azimuths x 64 elevations):
   as a triangle mesh (their exposed faces), then collecting the voxels passed up to the hit by
   fixed-step sampling, plus the hit voxel.
 
-It also times ours on *real* agent maps, which are what the agents score (DESIGN section 12 asks
+It also times ours on *real* agent maps, which are what the agents score (the speed target asks
 for the targets there): the mapper's scoring grid snapshot from the simulator after 30 (early:
 ~95% of the voxels UNKNOWN) and 150 steps of an FBE episode, 150 candidates and every free column
 of the crop (dense). The synthetic map (~34% unknown) lets rays stop early and flatters the

@@ -32,7 +32,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from polo.viz.rerun_recorder import RerunRecorder  # noqa: E402
 
-LOOP_BUDGET_S = 1.0 / 40.0  # DESIGN section 12: full agent loop >= 40 steps/s
+LOOP_BUDGET_S = 1.0 / 40.0  # full agent loop >= 40 steps/s
 
 
 def _synthetic(steps: int, reps: int, out: Path) -> dict:

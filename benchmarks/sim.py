@@ -1,4 +1,4 @@
-"""Simulator benchmark (DESIGN section 12): steps/s for a 120x160 depth + id frame (egl and
+"""Simulator benchmark: steps/s for a 120x160 depth + id frame (egl and
 raycast), house generation + compile time, test-split statistics, random-agent success rate.
 
 Usage: ``python benchmarks/sim.py [--random-episodes N]``. Last line: one JSON object.

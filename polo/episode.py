@@ -1,4 +1,4 @@
-"""One episode of the perception-mapping-acting loop (DESIGN section 1).
+"""One episode of the perception-mapping-acting loop.
 
 Algorithms return data; the only side channel is the optional recorder, which the runner owns.
 """

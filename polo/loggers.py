@@ -1,4 +1,4 @@
-"""``logger=wandb``: experiment logging with Weights & Biases, offline by default (DESIGN 11).
+"""``logger=wandb``: experiment logging with Weights & Biases, offline by default.
 
 Offline mode needs no account and no network: the run is written under
 ``<output_dir>/wandb/offline-run-*/`` (inside the Hydra run dir, next to ``episodes.jsonl``) and

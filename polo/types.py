@@ -1,5 +1,5 @@
 """Shared dataclasses and Protocols: the contract between simulator, perception, mapping, agents,
-metrics and runners (DESIGN section 1).
+metrics and runners.
 
 Conventions used everywhere in the project:
 
@@ -22,7 +22,7 @@ import numpy as np
 
 
 class Action(enum.IntEnum):
-    """Discrete actions of the Stretch-like robot (DESIGN section 3)."""
+    """Discrete actions of the Stretch-like robot."""
 
     STOP = 0
     MOVE_FORWARD = 1
@@ -54,7 +54,7 @@ class Pose:
 
 @dataclass(frozen=True)
 class CameraSpec:
-    """Pinhole depth camera mounted on the robot (DESIGN section 3).
+    """Pinhole depth camera mounted on the robot.
 
     ``width`` x ``height`` is the simulated image; ``ref_width`` x ``ref_height`` is the real camera
     (OVMM's portrait 480x640) whose resolution the detector model uses to judge angular size.
@@ -273,7 +273,7 @@ class Detection:
 
 @dataclass
 class ScoringGrid:
-    """The 10 cm grid POLo scores on (DESIGN section 6), indexed ``[z, y, x]``.
+    """The 10 cm grid POLo scores on, indexed ``[z, y, x]``.
 
     ``state`` is UNKNOWN / FREE / OCCUPIED; ``prob`` is p(v) (0 on free, p0 on unknown).
     Layer k spans heights ``[k * res, (k + 1) * res)``.

@@ -1,17 +1,19 @@
 """POLoNet scaling evidence: test MAE and decision regret against epochs and train pairs.
 
-Evaluates every ``epochs/epoch-NNN.pt`` of the given ``runner=train`` run directories (written
-by ``runner.export_epochs``) on the test pairs with ``runner=eval_polonet``'s code, and plots
+Evaluates every ``epochs/epoch-NNN.pt`` / ``epochs/step-NNNNNN.pt`` of the given ``runner=train``
+run directories (written by ``runner.export_epochs``, one per validation) on the test pairs with
+``runner=eval_polonet``'s code, and plots
 
-* left: median regret at each beta (and MAE) against epochs, one line style per run;
-* right: the best-epoch figures against the number of train pairs of each run (runs made with
-  ``data.train_pairs=N``), when the runs differ in it.
+* left: median regret at beta 1 and 5 against optimizer steps (batch 8), one line style per run;
+* right: the checkpoint each run selects (best validation regret) against its number of train
+  pairs (runs made with ``data.train_pairs=N``), when the runs differ in it.
 
     python scripts/polonet_scaling.py --data-dir outputs/polonet_data_v3 \
         --runs outputs/train/v3_main outputs/train/v3_l1 --max-pairs 400 \
-        --out docs/results/polonet/scaling
+        --out docs/results/polonet/scaling [--merge]
 
-Writes ``<out>.json`` (every figure, re-plottable with ``--replot``) and ``<out>.png``.
+Writes ``<out>.json`` (every figure, re-plottable with ``--replot``; ``--merge`` keeps the runs
+already in it) and ``<out>.png``.
 """
 
 from __future__ import annotations
@@ -36,9 +38,11 @@ def evaluate_runs(runs: list[str], data_dir: str, max_pairs: int | None, threads
     torch.set_num_threads(threads)
     out = {"data_dir": display_path(data_dir), "max_pairs": max_pairs, "runs": {}}
     for run in runs:
-        files = sorted((Path(run) / "epochs").glob("epoch-*.pt"))
+        files = (sorted((Path(run) / "epochs").glob("epoch-*.pt"))
+                 + sorted((Path(run) / "epochs").glob("step-*.pt")))
         if not files:
-            raise SystemExit(f"{run}: no epochs/epoch-*.pt (train with runner.export_epochs=true)")
+            raise SystemExit(f"{run}: no epochs/epoch-*.pt or step-*.pt (train with "
+                             "runner.export_epochs=true)")
         final = Path(run) / "polonet.pt"
         _, meta = load_checkpoint(final if final.exists() else files[-1])
         info = meta.get("info", {})
@@ -63,7 +67,9 @@ def evaluate_runs(runs: list[str], data_dir: str, max_pairs: int | None, threads
                   f"{rows[-1]['regret_median']}", flush=True)
         out["runs"][display_path(run)] = {
             "train_pairs": info.get("train_pairs"), "rank_weight": info.get("rank_weight"),
-            "exploit_weight": info.get("exploit_weight"), "epochs": rows}
+            "exploit_weight": info.get("exploit_weight"), "augment": info.get("augment"),
+            "init_checkpoint": info.get("init_checkpoint"),
+            "skip": (meta.get("model") or {}).get("skip_connections", True), "epochs": rows}
     return out
 
 
@@ -73,30 +79,35 @@ def plot(res: dict, png: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.8))
     colors = {"beta=1": "tab:blue", "beta=3": "tab:orange", "beta=5": "tab:red"}
-    styles = ["-", "--", ":", "-."]
+    styles = ["-", "--", ":", "-.", (0, (5, 1)), (0, (1, 1)), (0, (3, 1, 1, 1)), (0, (8, 2))]
     ax = axes[0]
     polo_r = None
     for (name, run), ls in zip(res["runs"].items(), styles, strict=False):
-        ep = [r["epoch"] for r in run["epochs"]]
-        for b, c in colors.items():
-            ax.plot(ep, [r["regret_median"].get(b) for r in run["epochs"]], ls, color=c,
-                    marker="o", ms=3, label=f"{Path(name).name} {b}")
+        steps = [r["global_step"] for r in run["epochs"]]
+        for b in ("beta=1", "beta=5"):
+            ax.plot(steps, [r["regret_median"].get(b) for r in run["epochs"]], linestyle=ls,
+                    color=colors[b], marker="o", ms=3, label=f"{Path(name).name} {b}")
         polo_r = run["epochs"][0]["polo_r_median"]
     if polo_r:
-        for b, c in colors.items():
-            ax.axhline(polo_r[b], color=c, lw=0.8, alpha=0.6)
+        for b in ("beta=1", "beta=5"):
+            ax.axhline(polo_r[b], color=colors[b], lw=0.8, alpha=0.6)
     ax.axhline(0.15, color="k", lw=0.8, ls=":", label="target (beta=5) 0.15")
-    ax.set_xlabel("epoch")
+    ax.set_xlabel("optimizer steps (batch 8; one epoch of the 10,370 pairs = 1,297 steps)")
     ax.set_ylabel("median decision regret (test pairs)")
-    ax.set_title("regret vs epochs (thin lines: POLo-R, exact on 150 cells)")
-    ax.legend(fontsize=7, ncol=2)
+    ax.set_yscale("log")
+    ax.set_title("regret vs training (thin lines: POLo-R, exact on 150 cells)")
+    ax.legend(fontsize=6, ncol=2)
     ax.grid(alpha=0.3)
     ax = axes[1]
+    # the data-size axis: runs from scratch with the full model and augmentation, same budget
+    axis = [run for run in res["runs"].values() if run["train_pairs"]
+            and not run.get("init_checkpoint") and run.get("skip", True)
+            and run.get("augment", True) is not False]
     pts = sorted(((run["train_pairs"], min(run["epochs"], key=lambda r: r["val_regret"]
-                                             if r["val_regret"] is not None else r["mae"]))
-                  for run in res["runs"].values() if run["train_pairs"]), key=lambda t: t[0])
+                                           if r["val_regret"] is not None else r["mae"]))
+                  for run in axis), key=lambda t: t[0])
     if len({n for n, _ in pts}) > 1:
         for b, c in colors.items():
             ax.plot([n for n, _ in pts], [r["regret_median"][b] for _, r in pts], "-o", color=c,
@@ -111,7 +122,7 @@ def plot(res: dict, png: Path) -> None:
         ax.text(0.5, 0.5, "one train-set size so far\n(runs with data.train_pairs=N go here)",
                 ha="center", va="center", transform=ax.transAxes)
     ax.set_xlabel("train pairs")
-    ax.set_title("best epoch (by val regret) vs train pairs")
+    ax.set_title("selected checkpoint (best val regret) vs train pairs\n(from scratch, same steps)")
     ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(png, dpi=110)
@@ -125,6 +136,8 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--out", default="docs/results/polonet/scaling")
     ap.add_argument("--replot", action="store_true", help="only redraw <out>.png from <out>.json")
+    ap.add_argument("--merge", action="store_true",
+                    help="keep the runs already in <out>.json (re-evaluating only --runs)")
     args = ap.parse_args()
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -134,6 +147,9 @@ def main() -> None:
         if not args.runs:
             raise SystemExit("--runs: give at least one runner=train run directory")
         res = evaluate_runs(args.runs, args.data_dir, args.max_pairs, args.threads)
+        if args.merge and out.with_suffix(".json").exists():
+            old = json.loads(out.with_suffix(".json").read_text())
+            res["runs"] = {**old.get("runs", {}), **res["runs"]}
         out.with_suffix(".json").write_text(json.dumps(res, indent=1) + "\n")
     plot(res, out.with_suffix(".png"))
     print(f"wrote {out.with_suffix('.png')} and {out.with_suffix('.json')}")

@@ -1,4 +1,4 @@
-"""CoverageTracker: explored floor area and closely checked promising area (DESIGN section 9)."""
+"""CoverageTracker: explored floor area and closely checked promising area."""
 
 from __future__ import annotations
 

@@ -291,6 +291,8 @@ def test_committed_files_hold_no_absolute_machine_paths():
         except (UnicodeDecodeError, OSError):
             continue
         offenders += [f"{name}: {n}" for n in needles if n in text]
+        # the repository explains itself: no citations of a design document it does not hold
+        offenders += [f"{name}: cites DESIGN" for _ in [0] if "DESIGN section" in text]
     assert not offenders, offenders[:10]
     import torch
 

@@ -1,4 +1,4 @@
-"""Resume and integrity of eval runs (DESIGN section 13), through the real entry point: a run
+"""Resume and integrity of eval runs, through the real entry point: a run
 killed with SIGKILL, plus a half-written line, resumes to exactly the requested episodes."""
 
 import json

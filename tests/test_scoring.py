@@ -1,4 +1,4 @@
-"""Scorers (DESIGN section 6, issue 4): fast == brute-force reference, symmetry, an independent
+"""Scorers: fast == brute-force reference, symmetry, an independent
 ray caster (Open3D), beta behaviour, validation."""
 
 from __future__ import annotations

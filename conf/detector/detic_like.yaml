@@ -1,4 +1,4 @@
-# Noise model of an open-vocabulary detector (DETIC in the paper), DESIGN section 4.
+# Noise model of an open-vocabulary detector (DETIC in the paper).
 # P(detect) = max_detect_prob * sigmoid(area_slope * ln(A / area50) - distance_slope * d), with A the
 # instance's pixel area at the REAL camera resolution (camera.ref_scale^2 * simulated pixels) and d
 # its mean distance (m). Default calibration (benchmarks/detector.py): a 9 cm cup on a table is found

@@ -1,5 +1,5 @@
 # @package _global_
-# The paper's Table II as one multirun (DESIGN section 10), plus POLo exact and ground-truth
+# The paper's Table II as one multirun, plus POLo exact and ground-truth
 # perception rows. Each job is one `row` (conf/row/<name>.yaml sets agent, beta and detector), so
 # rows with different betas and detectors sweep as one list instead of a cartesian product:
 #

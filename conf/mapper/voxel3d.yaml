@@ -1,4 +1,4 @@
-# Global 3D occupancy + object-probability voxel maps (DESIGN section 5), centred on the start pose.
+# Global 3D occupancy + object-probability voxel maps, centred on the start pose.
 _target_: polo.mapping.voxel_map.Voxel3DMapper
 voxel_size: 0.05          # m; arrays are [z, y, x]
 extent_x: 40.0            # m, grid width (holds a 20 m house from any start pose)
@@ -30,7 +30,7 @@ carve_levels: 3
 carve_spacing: 0.7        # voxels; ray spacing up to which coarser rays alone carve (99.95% same states as exact)
 goal_support_px: 3        # "X on Y": goal pixels count only within this many pixels of a receptacle pixel (0 = off)
 likelihood:
-  # p(v | o_t) = g(s_goal, s_recp, d) (DESIGN section 5)
+  # p(v | o_t) = g(s_goal, s_recp, d)
   _target_: polo.mapping.likelihood.DistanceWeightedLikelihood
   p_goal: 0.95            # likelihood of a confident, close goal detection
   goal_decay: 4.0         # m; goal evidence weight exp(-d / goal_decay)

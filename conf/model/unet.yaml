@@ -1,4 +1,4 @@
-# POLoNet U-Net (DESIGN section 7): 15 height layers in, exploration + exploitation sums out.
+# POLoNet U-Net: 15 height layers in, exploration + exploitation sums out.
 # Sized for CPU: ~0.7M parameters, a decision in tens of ms on 2 cores (benchmarks/polonet.py).
 _target_: polo.learning.unet.PoloUNet
 in_channels: 15          # height layers of the 10 cm scoring grid (0-1.5 m)

@@ -1,4 +1,4 @@
-# POLoNet (DESIGN sections 6, 7): the trained U-Net's two outputs replace the exact POLo sums;
+# POLoNet: the trained U-Net's two outputs replace the exact POLo sums;
 # score = (explore + beta * exploit) * exp(-lambda d_z). One network serves every beta.
 _target_: polo.learning.scorer.PoloNetScorer
 checkpoint: null      # polonet-v1 file; null = the shipped polo/assets/polonet/polonet.pt

@@ -1,6 +1,6 @@
 # Numbers of the paper's Table II (Wang & Soh, ICRA 2024) beside ours in the results table.
 # Only numbers we could verify are filled in; everything else shows as "n/a". Never fill in a
-# number that is not in the paper. Known (DESIGN section 4): POLoNet reaches 20.3% success with
+# number that is not in the paper. Known: POLoNet reaches 20.3% success with
 # DETIC and 56.7% with ground-truth perception; the paper's ground-truth row is POLoNet beta = 5,
 # and we take its DETIC counterpart to be the same beta.
 # Rows match on (agent, beta, detector); beta: null for agents without one.

@@ -1,7 +1,7 @@
 """Map-based agents: every scorer agent of the paper (POLo, POLo-R, POLo-2D, POLoNet, Max
 Coverage, Max Object Probability) and frontier-based exploration (FBE).
 
-Shared behaviour (DESIGN section 6):
+Shared behaviour:
   * explore: every ``replan_every`` steps, or when the goal is reached or becomes unreachable,
     pick a new goal cell (argmax of the scorer over reachable candidate cells, or the nearest
     frontier cluster for FBE) and follow the geodesic field toward it; with ``lazy_rescore``

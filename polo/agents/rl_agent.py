@@ -1,4 +1,4 @@
-"""``agent=rl``: the end-to-end PPO baseline (DESIGN section 8).
+"""``agent=rl``: the end-to-end PPO baseline.
 
 Rebuilds the training environment's observation (:func:`polo.rl.obs.build_observation`, the same
 function) from the percept, its own record of the start pose and its step count, and asks the

@@ -1,4 +1,4 @@
-"""POLoNet (DESIGN section 7): a U-Net that predicts the two POLo sums from the map crop.
+"""POLoNet: a U-Net that predicts the two POLo sums from the map crop.
 
 Modules (imported lazily; only ``data``/``system`` need Lightning):
 

@@ -1,6 +1,6 @@
 """From a :class:`~polo.types.ScoringGrid` to what POLoNet sees and where it is labelled.
 
-* :func:`polonet_input` - the 15 x 192 x 192 input tensor (DESIGN section 7): -1 where a voxel is
+* :func:`polonet_input` - the 15 x 192 x 192 input tensor: -1 where a voxel is
   unobserved, else p(v) (0 on free voxels).
 * :func:`navigable_cells` - candidate cells: known-free floor columns with nothing occupied between
   ``min_height`` and ``max_height`` (the cells POLo is computed at; they are POLoNet's labels).

@@ -1,4 +1,4 @@
-"""``scorer=polonet``: POLoNet's two output channels in place of the exact POLo sums (DESIGN 6).
+"""``scorer=polonet``: POLoNet's two output channels in place of the exact POLo sums.
 
 ``score = (explore + beta * exploit) * exp(-lambda_ * path_cost)`` at the candidate cells, where
 ``explore``/``exploit`` are the network's outputs times the label scales stored in the checkpoint.

@@ -1,4 +1,4 @@
-"""POLoNet: a 2D U-Net over the 10 cm scoring grid with height as channels (DESIGN section 7).
+"""POLoNet: a 2D U-Net over the 10 cm scoring grid with height as channels.
 
 Input ``[B, 15, 192, 192]``: one channel per 10 cm height layer, each voxel -1 if unobserved, else
 p(v) (0 for free). Output ``[B, 2, 192, 192]``: the (normalised) exploration and exploitation sums

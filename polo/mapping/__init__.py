@@ -1,4 +1,4 @@
-"""3D occupancy and object-probability maps (DESIGN section 5)."""
+"""3D occupancy and object-probability maps."""
 
 from polo.mapping.likelihood import DistanceWeightedLikelihood
 from polo.mapping.voxel_map import Grid3DSpec, Voxel3DMapper

@@ -347,7 +347,7 @@ def column_max(occ, dprob, thr_occ, ys, xs, colmax, colarg):  # pragma: no cover
 def pool_scoring(
     occ, dprob, explored, thr_occ, thr_free, l0, p0, z_cells, y0, x0, size_y, size_x, state, prob
 ):  # pragma: no cover - compiled
-    """2x2x2 pooling of the 5 cm grid to the 10 cm scoring grid (DESIGN section 6).
+    """2x2x2 pooling of the 5 cm grid to the 10 cm scoring grid.
 
     Cell is OCCUPIED if any sub-voxel is occupied, UNKNOWN if all are unknown (or outside the
     grid), else FREE; prob = max p over observed sub-voxels (free ones count 0), p0 if unknown.

@@ -1,5 +1,5 @@
 """Local likelihood ``p(v | o_t) = g(s_goal, s_recp, d)`` of the object-probability map
-(DESIGN section 5; enters the paper's equation (2)). Config node ``mapper.likelihood``.
+(it enters the paper's equation (2)). Config node ``mapper.likelihood``.
 
 A likelihood is any callable ``(s_goal, s_recp, distance, p0) -> p`` over equal-shaped float
 arrays (one entry per voxel observed in a frame), returning probabilities in (0, 1). ``p == p0``

@@ -1,4 +1,4 @@
-"""``mapper=voxel3d``: global 3D occupancy and object-probability voxel maps (DESIGN section 5).
+"""``mapper=voxel3d``: global 3D occupancy and object-probability voxel maps.
 
 One grid, centred on the start pose and axis-aligned with the world, indexed ``[z, y, x]``:
 
@@ -514,6 +514,6 @@ class Voxel3DMapper:
         return ScoringGrid(state=state, prob=prob, grid=grid)
 
     def polonet_input(self, center_x: float, center_y: float, size: int = 192) -> np.ndarray:
-        """POLoNet input (DESIGN section 7): float32 [15, size, size], -1 unobserved else p(v)."""
+        """POLoNet input: float32 [15, size, size], -1 unobserved else p(v)."""
         sg = self.scoring_grid(center_x, center_y, size)
         return np.where(sg.state == ScoringGrid.UNKNOWN, np.float32(-1.0), sg.prob)

@@ -1,4 +1,4 @@
-"""Ground-truth coverage metrics (DESIGN section 9): explored floor area (for E/D) and closely
+"""Ground-truth coverage metrics: explored floor area (for E/D) and closely
 checked promising area (for CP/D), with their per-step curves (the paper's Figure 3).
 
 Sensing is ground truth: the simulator's depth, instance ids and exact pose. A camera ray
@@ -96,7 +96,7 @@ def _mark_columns(
 
 
 class CoverageTracker:
-    """Explored floor area and closely checked promising area of one episode (DESIGN 9).
+    """Explored floor area and closely checked promising area of one episode.
 
     Args:
         truth: the episode's ground truth (floor mask on ``truth.grid``, promising surfaces).

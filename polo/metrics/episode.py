@@ -1,4 +1,4 @@
-"""Episode metrics (DESIGN section 9): Success, SPL, E/D, CP/D, and their aggregates."""
+"""Episode metrics: Success, SPL, E/D, CP/D, and their aggregates."""
 
 from __future__ import annotations
 

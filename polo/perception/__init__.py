@@ -1,4 +1,4 @@
-"""Perception: detector models producing per-pixel goal / receptacle scores (DESIGN section 4)."""
+"""Perception: detector models producing per-pixel goal / receptacle scores."""
 
 from polo.perception.detector import DeticLikeDetector, GroundTruthDetector
 

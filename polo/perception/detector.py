@@ -1,4 +1,4 @@
-"""Detector models (DESIGN section 4): per-pixel goal / receptacle scores from instance ids.
+"""Detector models: per-pixel goal / receptacle scores from instance ids.
 
 * ``detector=gt`` — :class:`GroundTruthDetector`, perfect perception (the paper's upper bound).
 * ``detector=detic_like`` — :class:`DeticLikeDetector`, a noise model of an open-vocabulary
@@ -90,7 +90,7 @@ DEFAULT_CONFUSION: dict[str, dict[str, float]] = {
 
 
 class DeticLikeDetector:
-    """Noise model of an open-vocabulary detector (DESIGN section 4).
+    """Noise model of an open-vocabulary detector.
 
     Per visible instance with ``n`` simulated pixels at mean distance ``d`` (m), the area at the
     real camera's resolution is ``A = camera.ref_scale**2 * n`` and the detection probability::

@@ -1,4 +1,4 @@
-"""Geodesic planning on the agent's own 2D navigable map (DESIGN section 6).
+"""Geodesic planning on the agent's own 2D navigable map.
 
 The mapper's navigable map (5 cm, unknown = traversable) is pooled to the planning resolution
 (an obstacle anywhere in a cell blocks it), obstacles are inflated by the robot radius, cells the

@@ -1,4 +1,4 @@
-"""End-to-end RL baseline (DESIGN section 8): Gymnasium env, observation, PPO policy network."""
+"""End-to-end RL baseline: Gymnasium env, observation, PPO policy network."""
 
 from polo.rl.env import ENV_ID, ObjectNavEnv, make_env, register
 from polo.rl.obs import ObsSpec, build_observation

@@ -1,4 +1,4 @@
-"""``polo/ObjectNav-v0``: a Gymnasium environment over the simulator and the detector (DESIGN 8).
+"""``polo/ObjectNav-v0``: a Gymnasium environment over the simulator and the detector.
 
 Observation: :func:`polo.rl.obs.build_observation` (downsampled depth + goal mask, GPS + compass
 relative to the start, step fraction, goal one-hot). Actions: the four :class:`polo.types.Action`

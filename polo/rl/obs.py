@@ -1,4 +1,4 @@
-"""The RL baseline's observation (DESIGN section 8), built in one place for the env and the agent.
+"""The RL baseline's observation, built in one place for the env and the agent.
 
 An observation is a dict of two arrays:
 
@@ -25,7 +25,7 @@ import numpy as np
 from polo.errors import ConfigError, check_range
 from polo.types import Detection, Observation, Pose
 
-# Goal object categories of the generated houses (DESIGN section 3); the one-hot's order.
+# Goal object categories of the generated houses; the one-hot's order.
 DEFAULT_GOAL_CATEGORIES: tuple[str, ...] = (
     "cup",
     "bowl",

@@ -1,7 +1,7 @@
 """Scorers: map (scoring grid, candidate cells, path costs) to one score per candidate.
 
 All share ``score(grid, candidates, path_cost, beta, lambda_) -> (N,)``, ``sums(grid,
-candidates) -> (explore, exploit)`` and the attribute ``num_candidates`` (DESIGN section 6).
+candidates) -> (explore, exploit)`` and the attribute ``num_candidates``.
 """
 
 from polo.scoring.baselines import GainScorer, MaxProbScorer

@@ -1,5 +1,5 @@
 """Baseline scorers of the paper's table: Max Coverage (next-best-view gain) and Max Object
-Probability (DESIGN section 6). Same API as :class:`polo.scoring.polo.PoloScorer`."""
+Probability. Same API as :class:`polo.scoring.polo.PoloScorer`."""
 
 from __future__ import annotations
 

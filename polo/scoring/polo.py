@@ -1,4 +1,4 @@
-"""POLo scorers (paper eq. 3, DESIGN section 6): exact 3D POLo, POLo-R and POLo-2D.
+"""POLo scorers (paper eq. 3): exact 3D POLo, POLo-R and POLo-2D.
 
     POLo(z) = ( sum_{v in V, p(v) < delta} p(v) / d(v, z)
                 + beta * sum_{v in V, p(v) >= delta} p(v) / d(v, z) ) * exp(-lambda * d_z)

@@ -1,4 +1,4 @@
-"""The ray set that defines visibility for POLo (paper eq. 3, DESIGN section 6).
+"""The ray set that defines visibility for POLo (paper eq. 3).
 
 A configuration z is a scoring-grid cell (iy, ix) with a panoramic camera at the cell centre,
 ``camera_height`` above the floor. Everything here is in *cell units* (one unit = one voxel edge

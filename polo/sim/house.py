@@ -1,4 +1,4 @@
-"""Procedural multi-room houses for the MuJoCo simulator (DESIGN section 3).
+"""Procedural multi-room houses for the MuJoCo simulator.
 
 ``generate_house(seed)`` builds a :class:`polo.types.House` from an integer seed:
 

@@ -515,7 +515,7 @@ class _HouseState:
 
 
 class MujocoHouseSim:
-    """The ``Simulator`` of DESIGN section 3 (see the module docstring for the rules)."""
+    """The ``Simulator`` protocol of :mod:`polo.types` (see the module docstring for the rules)."""
 
     def __init__(
         self,

@@ -1,4 +1,4 @@
-"""Entity paths of a POLo recording, in one place (DESIGN section 11).
+"""Entity paths of a POLo recording, in one place.
 
 The recorder logs to these paths and the default blueprint lays them out; tests and notebooks
 that read recordings back import them from here. Everything under ``world/`` is in the world frame

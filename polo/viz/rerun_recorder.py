@@ -1,4 +1,4 @@
-"""``recorder=rerun``: one ``.rrd`` trajectory recording per episode (DESIGN section 11).
+"""``recorder=rerun``: one ``.rrd`` trajectory recording per episode.
 
 This is the only module of the project that calls rerun. Each episode gets its own explicit
 ``rr.RecordingStream`` saved to ``<output_dir>/recordings/<episode_id>.rrd`` together with a
