@@ -230,3 +230,16 @@ def test_beta_free_agents_show_no_beta(tmp_path):
     assert re.search(r"\| Max Coverage \| - \|", md)
     paper = OmegaConf.to_container(OmegaConf.load(CONF / "table" / "paper.yaml"))
     assert {"max_coverage", "max_prob"} <= set(paper["beta_free"])
+
+
+def test_paired_differences_against_polonet_beta5(sweep):
+    from polo.metrics.table import paired_rows
+
+    table = build_table(sweep)
+    pairs = paired_rows(table)
+    assert pairs and all(a.agent == "polonet" and a.beta == 5.0 for a, _, _ in pairs)
+    fbe = next(d for _, b, d in pairs if b.agent == "fbe" and b.detector == "detic_like")
+    # common episodes e000 (fbe 1, polonet 1) and e001 (fbe 1, polonet 1)
+    assert fbe.n == 2 and fbe.diff == 0 and fbe.p_mcnemar == 1.0
+    md = to_markdown(table)
+    assert "## Paired differences in success" in md and "McNemar" in md

@@ -27,6 +27,7 @@ import numpy as np
 
 from polo.errors import ConfigError, DataFileError
 from polo.metrics.episode import mean_ci95
+from polo.metrics.paired import PairedDiff, paired_difference
 from polo.provenance import display_path, strip_config
 from polo.results import read_jsonl
 
@@ -360,6 +361,44 @@ def detector_gaps(table: Table, paper: dict | None = None) -> list[dict]:
     return out
 
 
+DEFAULT_REFERENCE = {"agent": "polonet", "beta": 5.0, "detector": "detic_like"}
+
+
+def _matches(row: Row, spec: dict) -> bool:
+    return (row.agent == spec.get("agent") and row.beta == _beta(spec.get("beta"))
+            and row.detector == spec.get("detector", "detic_like") and not row.label)
+
+
+def paired_rows(table: Table, paper: dict | None = None,
+                order: list[str] | None = None) -> list[tuple[Row, Row, PairedDiff]]:
+    """(reference row, other row, success difference on their common episodes) for every other
+    row of the reference's split. The reference is ``paper["paired_reference"]`` (default POLoNet
+    beta 5 with the noisy detector); extra pairs come from ``paper["paired_pairs"]``
+    (``[[{agent, beta, detector}, {agent, beta, detector}], ...]``)."""
+    rows = order_rows(table.rows, order)
+    ref_spec = (paper or {}).get("paired_reference") or DEFAULT_REFERENCE
+    pairs: list[tuple[Row, Row]] = []
+    for ref in (r for r in rows if _matches(r, ref_spec)):
+        pairs += [(ref, r) for r in rows if r is not ref and r.split == ref.split]
+    for a_spec, b_spec in (paper or {}).get("paired_pairs") or []:
+        for a in (r for r in rows if _matches(r, a_spec)):
+            pairs += [(a, b) for b in rows if _matches(b, b_spec) and b.split == a.split
+                      and (a, b) not in pairs]
+    out = []
+    for a, b in pairs:
+        d = paired_difference({r["episode_id"]: float(r["success"]) for r in a.episodes},
+                              {r["episode_id"]: float(r["success"]) for r in b.episodes})
+        if d.n:
+            out.append((a, b, d))
+    return out
+
+
+def _row_name(paper: dict | None, r: Row) -> str:
+    beta = "" if r.beta is None else f" β={_fmt_beta(r.beta)}"
+    det = "" if r.detector == "detic_like" else f" ({r.detector})"
+    return f"{display_name(paper, r.agent)}{beta}{det}" + (f" [{r.label}]" if r.label else "")
+
+
 def to_markdown(table: Table, paper: dict | None = None, order: list[str] | None = None) -> str:
     rows = order_rows(table.rows, order)
     head = ["Agent", "β", "Detector", "Split", "Episodes"] + [c[1] for c in COLUMNS]
@@ -388,6 +427,21 @@ def to_markdown(table: Table, paper: dict | None = None, order: list[str] | None
                 f"{g['success_gt']:.1f} | {g['success_noisy']:.1f} ({g['noisy_detector']}) | "
                 f"{g['success_gap']:+.1f} | "
                 f"{'n/a' if paper_gap is None else f'{paper_gap:+.1f}'} | {g['spl_gap']:+.3f} |")
+    pairs = paired_rows(table, paper, order)
+    if pairs:
+        lines += ["", "## Paired differences in success (same episodes)", "",
+                  "A minus B on the episodes both rows ran; 95% interval: Newcombe's score "
+                  "interval for paired proportions; p: exact McNemar test on the discordant "
+                  "episodes.", "",
+                  "| A | B | Split | Episodes | Success A (%) | Success B (%) | A - B (pp) | "
+                  "95% interval (pp) | A only / B only | McNemar p |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
+        for a, b, d in pairs:
+            lines.append(
+                f"| {_row_name(paper, a)} | {_row_name(paper, b)} | {a.split} | {d.n} | "
+                f"{100 * d.success_a:.1f} | {100 * d.success_b:.1f} | {100 * d.diff:+.1f} | "
+                f"[{100 * d.lo:+.1f}, {100 * d.hi:+.1f}] | {d.a_only} / {d.b_only} | "
+                f"{d.p_mcnemar:.3g} |")
     if table.failed:
         lines += ["", "## Failed jobs", ""]
         lines += [f"- `{r.path.relative_to(table.sweep_dir)}`: {r.error} "
