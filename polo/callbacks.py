@@ -100,14 +100,14 @@ class TableCallback(Callback):
                               ", ".join(Path(p).name for p in SWEEP_STATUS[key]))
         if not self.enabled:
             return
-        from runners.table import TableRunner
+        from polo.metrics.table import write_table
 
         if not sweep_dir.is_dir() or next(sweep_dir.rglob("episodes.jsonl"), None) is None:
             log.info("table callback: no episode results under %s; no table", sweep_dir)
             return
         paper = load_paper(config, self.paper) if self.paper else None
         try:
-            TableRunner(sweep_dir=str(sweep_dir), paper=paper, plot=self.plot).run()
+            write_table(sweep_dir, paper=paper, plot=self.plot)
         except Exception as exc:  # noqa: BLE001 - the sweep's results stay; say how to redo it
             log.error("table callback failed (%s); rerun it with: python run.py runner=table "
                       "runner.sweep_dir=%s", exc, sweep_dir)

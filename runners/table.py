@@ -11,12 +11,11 @@ as failed and runs missing requested episodes as incomplete. The same runner is 
 
 from __future__ import annotations
 
-import json
 import logging
 from pathlib import Path
 
 from polo.errors import ConfigError
-from polo.metrics.table import build_table, detector_gaps, plot_curves, to_csv, to_markdown
+from polo.metrics.table import write_table
 
 log = logging.getLogger(__name__)
 
@@ -60,31 +59,5 @@ class TableRunner:
         self.config = config or {}
 
     def run(self) -> dict:
-        table = build_table(self.sweep_dir, beta_free=list(self.paper.get("beta_free") or []),
-                            accept_code_change=self.accept_code_change)
-        order = list(self.paper.get("order") or [])
-        self.output_dir.mkdir(parents=True, exist_ok=True)
-        files = {"table.md": to_markdown(table, self.paper, order),
-                 "table.csv": to_csv(table, self.paper, order)}
-        for name, text in files.items():
-            tmp = self.output_dir / f"{name}.tmp"
-            tmp.write_text(text, encoding="utf-8")
-            tmp.replace(self.output_dir / name)
-        if self.plot:
-            plot_curves(table, self.output_dir / "curves.png", self.paper, order)
-        gaps = detector_gaps(table, self.paper)
-        (self.output_dir / "detector_gap.json").write_text(json.dumps(gaps, indent=1))
-        for run in table.failed:
-            log.warning("failed job %s: %s", run.path, run.error)
-        for run in table.corrupt:
-            log.warning("%s/episodes.jsonl: skipped corrupt line(s) %s", run.path,
-                        run.corrupt_lines)
-        log.info("results table of %d rows (%d failed jobs) written to %s",
-                 len(table.rows), len(table.failed), self.output_dir / "table.md")
-        return {
-            "rows": len(table.rows),
-            "episodes": sum(len(r.episodes) for r in table.rows),
-            "failed": [str(r.path) for r in table.failed],
-            "corrupt": {str(r.path): r.corrupt_lines for r in table.corrupt},
-            "output_dir": str(self.output_dir),
-        }
+        return write_table(self.sweep_dir, self.output_dir, paper=self.paper, plot=self.plot,
+                           accept_code_change=self.accept_code_change)

@@ -524,3 +524,42 @@ def plot_curves(table: Table, path: str | Path, paper: dict | None = None,
         fig.legend(handles, labels, loc="outside right center", fontsize=8, frameon=False)
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+# -- files ---------------------------------------------------------------------------------------
+def write_table(sweep_dir: str | Path, output_dir: str | Path | None = None, *,
+                paper: dict | None = None, plot: bool = True,
+                accept_code_change: bool = False) -> dict:
+    """Build the table of ``sweep_dir`` and write ``table.md``, ``table.csv``, ``curves.png`` and
+    ``detector_gap.json`` into ``output_dir`` (default: the sweep dir), each atomically."""
+    import logging
+
+    log = logging.getLogger(__name__)
+    paper = paper or {}
+    sweep_dir = Path(sweep_dir)
+    out = Path(output_dir) if output_dir else sweep_dir
+    table = build_table(sweep_dir, beta_free=list(paper.get("beta_free") or []),
+                        accept_code_change=accept_code_change)
+    order = list(paper.get("order") or [])
+    out.mkdir(parents=True, exist_ok=True)
+    files = {"table.md": to_markdown(table, paper, order), "table.csv": to_csv(table, paper, order),
+             "detector_gap.json": json.dumps(detector_gaps(table, paper), indent=1)}
+    for name, text in files.items():
+        tmp = out / f"{name}.tmp"
+        tmp.write_text(text, encoding="utf-8")
+        tmp.replace(out / name)
+    if plot:
+        plot_curves(table, out / "curves.png", paper, order)
+    for run in table.failed:
+        log.warning("failed job %s: %s", run.path, run.error)
+    for run in table.corrupt:
+        log.warning("%s/episodes.jsonl: skipped corrupt line(s) %s", run.path, run.corrupt_lines)
+    log.info("results table of %d rows (%d failed jobs) written to %s",
+             len(table.rows), len(table.failed), out / "table.md")
+    return {
+        "rows": len(table.rows),
+        "episodes": sum(len(r.episodes) for r in table.rows),
+        "failed": [str(r.path) for r in table.failed],
+        "corrupt": {str(r.path): r.corrupt_lines for r in table.corrupt},
+        "output_dir": str(out),
+    }
