@@ -197,18 +197,25 @@ def test_entry_point_errors_are_one_line_and_a_run_ends_with_a_summary(tmp_path)
 
 
 # -- 7. full disk ---------------------------------------------------------------------------------
-def test_full_disk_is_one_line_and_keeps_what_was_written(tmp_path, monkeypatch):
+@pytest.mark.parametrize("code,says", [(errno.ENOSPC, "no space left on the device"),
+                                       (errno.EROFS, "read-only file system")])
+def test_full_or_read_only_disk_is_one_line_and_keeps_what_was_written(tmp_path, monkeypatch,
+                                                                       code, says):
     run_dir = tmp_path / "run"
     _runner(run_dir, "runner.episodes=1").run()
     before = (run_dir / "episodes.jsonl").read_bytes()
 
-    def full(*_a, **_k):
-        raise OSError(errno.ENOSPC, "No space left on device")
+    def fail(*_a, **_k):
+        raise OSError(code, os.strerror(code))
 
-    monkeypatch.setattr("runners.eval.append_jsonl", full)
-    with pytest.raises(PoloError, match="no space left on the device"):
+    monkeypatch.setattr("runners.eval.append_jsonl", fail)
+    with pytest.raises(PoloError, match=says):
         _runner(run_dir, "runner.episodes=2").run()
     assert (run_dir / "episodes.jsonl").read_bytes() == before
+    # a run dir that cannot even be created (read-only parent) is one line too
+    monkeypatch.setattr("pathlib.Path.mkdir", fail)
+    with pytest.raises(PoloError, match=says):
+        _runner(tmp_path / "new", "runner.episodes=1").run()
 
 
 # -- 8. sweeps: exit status, incomplete jobs, resumable default sweep dir ------------------------
