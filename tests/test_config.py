@@ -76,3 +76,20 @@ def test_unknown_option_lists_choices(tmp_path):
     r = _run("agent=nope", f"hydra.run.dir={tmp_path}")
     assert r.returncode != 0
     assert "Available options" in r.stderr and "oracle" in r.stderr
+
+
+@pytest.mark.parametrize("agent", ["polo_r", "polo_exact", "polo_2d", "max_coverage"])
+def test_shared_physical_values_have_one_owner(agent, tmp_path):
+    """Camera height, depth range and robot height are the simulator's, referenced elsewhere."""
+    from polo.testing import compose_config
+
+    cfg = compose_config([f"agent={agent}", "recorder=rerun", "sim.camera.mount_height=1.2",
+                          "sim.camera.max_depth=8", "sim.robot_height=1.3",
+                          "sim.camera.hfov_deg=50"], tmp_path)
+    sc = cfg.agent.scorer
+    assert sc.range_m == 8
+    if "camera_height" in sc:
+        assert sc.camera_height == 1.2
+    assert cfg.mapper.robot_height == 1.3
+    assert (cfg.recorder.camera_height, cfg.recorder.max_depth, cfg.recorder.robot_height,
+            cfg.recorder.camera_hfov_deg) == (1.2, 8, 1.3, 50)

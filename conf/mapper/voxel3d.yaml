@@ -22,7 +22,7 @@ p_max: 0.999
 no_goal_cap: 0.5          # evidence without a goal detection never raises p above this (1.0 = pure eq. 2)
 goal_evidence: 0.5        # goal score from which evidence counts as a goal detection for the cap
 # derived 2D views
-robot_height: 1.4         # obstacles: occupied voxels in layers starting in [obstacle_min_height, robot_height)
+robot_height: ${sim.robot_height}  # obstacles: occupied voxels in layers starting in [obstacle_min_height, robot_height)
 obstacle_min_height: 0.1
 floor_tolerance: 0.025    # returns up to this far below z=0 count as floor (layer 0)
 # speed: coarse-to-fine carving near the camera (0 = every ray carves from the camera, exact)

@@ -6,8 +6,8 @@ _target_: polo.scoring.PoloScorer
 # (rising with every such frame up to mapper.no_goal_cap = 0.5) and goal detections:
 # exploitation = "promising, not yet checked" (docs/results/beta_sensitivity.md).
 delta: 0.05
-range_m: 10.0         # horizontal ray range in metres (the depth camera's range)
-camera_height: 1.31   # camera height above the floor in metres (Stretch head camera)
+range_m: ${sim.camera.max_depth}  # horizontal ray range, m (the depth camera's range)
+camera_height: ${sim.camera.mount_height}  # camera height above the floor, m
 n_azimuth: 640        # azimuths (multiple of 4): rays 1 voxel apart at 10 m
 n_elevation: 64       # elevation rays per azimuth (<= 64), spacing ~1 voxel at each ray's far end
 num_candidates: null  # null = score every candidate passed (POLo exact)

@@ -2,7 +2,7 @@
 # are; probability = max over the column) with a 2D panoramic ray cast. A table blocks like a wall.
 _target_: polo.scoring.Polo2DScorer
 delta: 0.05           # exploitation threshold on the column probability (see polo.yaml)
-range_m: 10.0         # horizontal ray range in metres
+range_m: ${sim.camera.max_depth}  # horizontal ray range, m (the depth camera's range)
 n_azimuth: 640        # azimuths (multiple of 4)
 num_candidates: 150   # sampled uniformly like POLo-R (null = every candidate passed)
 backend: numba        # numba | torch
