@@ -243,3 +243,19 @@ def test_paired_differences_against_polonet_beta5(sweep):
     assert fbe.n == 2 and fbe.diff == 0 and fbe.p_mcnemar == 1.0
     md = to_markdown(table)
     assert "## Paired differences in success" in md and "McNemar" in md
+
+
+def test_committed_compressed_records_rebuild_the_table(tmp_path):
+    import gzip
+
+    pub = tmp_path / "published"
+    pub.mkdir()
+    for name, agent, beta in (("episodes_fbe", "fbe", None), ("episodes_polonet_b5", "polonet",
+                                                                5.0)):
+        with gzip.open(pub / f"{name}.jsonl.gz", "wt") as f:
+            for i in range(3):
+                f.write(json.dumps(_ep(i, agent, beta, success=float(i != 1))) + "\n")
+    table = build_table(pub)
+    assert sorted((r.agent, len(r.episodes)) for r in table.rows) == [("fbe", 3), ("polonet", 3)]
+    (pub / "episodes_bad.jsonl.gz").write_bytes(b"not gzip")
+    assert [r.path.name for r in build_table(pub).failed] == ["episodes_bad"]

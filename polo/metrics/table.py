@@ -145,8 +145,26 @@ def _error_line(path: Path) -> str:
     return line if len(line) <= 300 else line[:297] + "..."
 
 
+def _read_archives(sweep_dir: Path) -> list[RunDir]:
+    """Committed, compressed records (``episodes*.jsonl.gz``): one run each, read as they are (no
+    run config or request beside them; rows are told apart by the records' ``config_hash``)."""
+    import gzip
+
+    out = []
+    for gz in sorted(sweep_dir.rglob("episodes*.jsonl.gz")):
+        run = RunDir(path=gz.with_name(gz.name.removesuffix(".jsonl.gz")))
+        try:
+            with gzip.open(gz, "rt", encoding="utf-8") as f:
+                run.records = [json.loads(line) for line in f if line.strip()]
+        except (OSError, ValueError, EOFError) as exc:
+            run.error = f"{gz.name}: unreadable ({exc})"
+        out.append(run)
+    return out
+
+
 def find_run_dirs(sweep_dir: Path, exclude: Path | None = None) -> list[RunDir]:
-    """Every directory under ``sweep_dir`` with an episodes.jsonl or an error.txt."""
+    """Every directory under ``sweep_dir`` with an episodes.jsonl or an error.txt, plus every
+    compressed record file ``episodes*.jsonl.gz`` (published results)."""
     dirs = {p.parent for name in ("episodes.jsonl", "error.txt") for p in sweep_dir.rglob(name)}
     out = []
     for d in sorted(dirs):
@@ -174,7 +192,7 @@ def find_run_dirs(sweep_dir: Path, exclude: Path | None = None) -> list[RunDir]:
         except (OSError, ValueError, KeyError, TypeError):
             run.requested = None
         out.append(run)
-    return out
+    return out + _read_archives(sweep_dir)
 
 
 # keys that differ between the shards of one row, or that never change a result
