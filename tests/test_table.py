@@ -259,3 +259,17 @@ def test_committed_compressed_records_rebuild_the_table(tmp_path):
     assert sorted((r.agent, len(r.episodes)) for r in table.rows) == [("fbe", 3), ("polonet", 3)]
     (pub / "episodes_bad.jsonl.gz").write_bytes(b"not gzip")
     assert [r.path.name for r in build_table(pub).failed] == ["episodes_bad"]
+
+
+def test_authors_aggregates_wilson_and_ratio_of_sums(tmp_path):
+    s = tmp_path / "s"
+    recs = [{**_ep(0), "success": 1.0, "explored_area": 10.0, "checked_area": 1.0,
+             "path_length": 10.0},
+            {**_ep(1), "success": 0.0, "explored_area": 6.0, "checked_area": 0.0,
+             "path_length": 0.5}]  # a 0.5 m episode: per-episode E/D 12, ratio of sums ~1.52
+    _run_dir(s, "fbe", recs)
+    [row] = build_table(s).rows
+    assert row.ratio("explored_area") == pytest.approx(16.0 / 10.5)
+    md = to_markdown(build_table(s))
+    assert "## Aggregated as the paper's authors do" in md
+    assert "50.0 [9.5, 90.5]" in md and "| 1.52 |" in md

@@ -27,7 +27,7 @@ import numpy as np
 
 from polo.errors import ConfigError, DataFileError
 from polo.metrics.episode import mean_ci95
-from polo.metrics.paired import PairedDiff, paired_difference
+from polo.metrics.paired import PairedDiff, paired_difference, wilson
 from polo.provenance import display_path, strip_config
 from polo.results import read_jsonl
 
@@ -105,6 +105,13 @@ class Row:
     def metric(self, key: str, scale: float = 1.0) -> tuple[float, float]:
         m, h = mean_ci95([float(r[key]) for r in self.episodes if r.get(key) is not None])
         return m * scale, h * scale
+
+    def ratio(self, key: str, per: str = "path_length") -> float:
+        """Sum of ``key`` over the episodes that have both, over the sum of ``per``."""
+        pairs = [(float(e[key]), float(e[per])) for e in self.episodes
+                 if e.get(key) is not None and e.get(per) is not None]
+        den = sum(b for _, b in pairs)
+        return sum(a for a, _ in pairs) / den if den > 0 else math.nan
 
     def curve(self, key: str) -> np.ndarray:
         """Mean per-step curve over episodes; an episode that ended early holds its last value."""
@@ -433,6 +440,24 @@ def to_markdown(table: Table, paper: dict | None = None, order: list[str] | None
         cells += [_fmt(*r.metric(k, s), d) for k, _, s, d in COLUMNS]
         cells += [f"{p[k]:.{d}f}" if k in p else "n/a" for k, _, _, d in COLUMNS]
         lines.append("| " + " | ".join(cells) + " |")
+    if rows:
+        lines += ["", "## Aggregated as the paper's authors do", "",
+                  "Success with a Wilson 95% interval for a proportion; SPL averaged over all "
+                  "episodes; E/D and CP/D as ratios of sums (total explored / checked area over "
+                  "total path length), so one short episode cannot inflate them (the table "
+                  "above averages per-episode ratios).", "",
+                  "| Agent | β | Detector | Split | Episodes | Success (%) [Wilson 95%] | SPL | "
+                  "E/D (Σ/Σ) | CP/D (Σ/Σ) |", "|---|---|---|---|---|---|---|---|---|"]
+        for r in rows:
+            n = len(r.episodes)
+            k = int(round(sum(float(e.get("success") or 0) for e in r.episodes)))
+            lo, hi = wilson(k, n)
+            succ = "n/a" if not n else f"{100 * k / n:.1f} [{100 * lo:.1f}, {100 * hi:.1f}]"
+            name = display_name(paper, r.agent) + (f" [{r.label}]" if r.label else "")
+            lines.append(f"| {name} | {_fmt_beta(r.beta)} | {r.detector} | "
+                         f"{r.split} | {n} | {succ} | {_fmt(r.metric('spl')[0], math.nan, 3)} | "
+                         f"{_fmt(r.ratio('explored_area'), math.nan, 2)} | "
+                         f"{_fmt(r.ratio('checked_area'), math.nan, 3)} |")
     gaps = detector_gaps(table, paper)
     if gaps:
         lines += ["", "## Ground-truth vs noisy perception", "",
