@@ -2,6 +2,12 @@
 
     python benchmarks/agent_loop.py [--agents fbe,polo_r,...] [--episodes 2] [--max-steps 300]
     python benchmarks/agent_loop.py --profile [--agents max_coverage] [--top 25]
+    python benchmarks/agent_loop.py --max-steps 0 --episodes 10 --project   # full val episodes
+
+``--max-steps 0`` runs whole episodes (the simulator's 1,250-step budget) and reports mean
+seconds per episode; ``--project`` then projects the wall time of ``experiment=paper_table``
+(every row, 200 test episodes, on ``--cores`` parallel jobs) from those figures (val episodes
+stand in for test ones; the ground-truth-perception rows use their agent's figure).
 
 Runs on one core by default (numba/torch/BLAS threads = 1), as the speed target is stated
 (must >= 60 steps/s, aim >= 100; the home-robot OVMM baseline runs about 24). Prints a
@@ -81,6 +87,46 @@ def profile_rows(prof, steps: int, top: int) -> list[dict]:
     return rows
 
 
+def paper_rows() -> dict[str, str]:
+    """Row name -> agent of ``experiment=paper_table`` (from its sweep list and conf/row/)."""
+    import yaml
+
+    exp = yaml.safe_load((ROOT / "conf/experiment/paper_table.yaml").read_text())
+    rows = str(exp["hydra"]["sweeper"]["params"]["+row"]).split(",")
+    out = {}
+    for row in rows:
+        spec = yaml.safe_load((ROOT / "conf/row" / f"{row.strip()}.yaml").read_text())
+        agent = next(str(d["override /agent"]) for d in spec["defaults"]
+                     if isinstance(d, dict) and "override /agent" in d)
+        out[row.strip()] = agent
+    return out
+
+
+def project_table(agents: dict, episodes: int, cores: int) -> dict:
+    """Wall time of every paper-table row at ``episodes`` episodes from the measured seconds per
+    whole episode; the rows spread over ``cores`` parallel jobs (greedy, slowest first)."""
+    rows, missing = {}, []
+    for row, agent in paper_rows().items():
+        a = agents.get(agent)
+        if a is None or not a.get("whole_episodes"):
+            missing.append(row)
+            continue
+        rows[row] = episodes * a["s_per_episode"]
+    loads = [0.0] * max(1, cores)
+    for sec in sorted(rows.values(), reverse=True):
+        loads[loads.index(min(loads))] += sec
+    total = sum(rows.values())
+    without_exact = sum(v for k, v in rows.items() if k != "polo_exact")
+    res = {"rows_h": {k: round(v / 3600, 2) for k, v in rows.items()},
+           "core_hours": round(total / 3600, 2), "wall_h_on_cores": round(max(loads) / 3600, 2),
+           "wall_h_without_polo_exact": round(without_exact / 3600 / max(1, cores), 2),
+           "cores": cores, "episodes_per_row": episodes, "not_measured": missing}
+    print(f"projected experiment=paper_table at {episodes} episodes/row on {cores} cores: "
+          f"{res['wall_h_on_cores']:.1f} h ({res['core_hours']:.1f} core-h; without POLo exact "
+          f"~{res['wall_h_without_polo_exact']:.1f} h); not measured: {missing or 'none'}")
+    return res
+
+
 def build(agent: str, detector: str, tmp: str):
     from hydra.utils import instantiate
 
@@ -97,7 +143,13 @@ def main() -> None:
                     default="random,fbe,max_prob,max_coverage,polo_2d,polo_r,polonet,polo_exact")
     ap.add_argument("--detector", default="detic_like")
     ap.add_argument("--episodes", type=int, default=2)
-    ap.add_argument("--max-steps", type=int, default=300)
+    ap.add_argument("--max-steps", type=int, default=300,
+                    help="step cap per episode (0: the simulator's own budget, whole episodes)")
+    ap.add_argument("--project", action="store_true",
+                    help="project the paper table's wall time from the measured s/episode")
+    ap.add_argument("--cores", type=int, default=os.cpu_count() or 1,
+                    help="parallel jobs for --project")
+    ap.add_argument("--table-episodes", type=int, default=200)
     ap.add_argument("--profile", action="store_true",
                     help="cProfile the timed episodes of each agent and print the top functions")
     ap.add_argument("--top", type=int, default=25, help="functions listed per agent (--profile)")
@@ -128,12 +180,14 @@ def main() -> None:
 
             steps = 0
             loop = 0.0
+            wall = 0.0
             prof = cProfile.Profile() if args.profile else None
             for ep in eps[: args.episodes]:
                 if prof is not None:
                     prof.enable()
                 res = run_episode(sim=sim, detector=timed_det, mapper=mapper, agent=agent,
-                                  episode=ep, max_steps=args.max_steps)
+                                  episode=ep, max_steps=args.max_steps or None)
+                wall += res["wall_time_s"]
                 if prof is not None:
                     prof.disable()
                 steps += res["steps"]
@@ -151,8 +205,12 @@ def main() -> None:
                 "steps_per_s": round(sps, 1),
                 "ratio_vs_ovmm_baseline": round(sps / OVMM_BASELINE_STEPS_PER_S, 2),
                 "ms_per_step": per,
+                "s_per_episode": round(wall / max(args.episodes, 1), 2),
+                "whole_episodes": not args.max_steps,
             }
             print(f"{name:>14}: {sps:6.1f} steps/s  ({per})", flush=True)
+    if args.project:
+        out["projection"] = project_table(out["agents"], args.table_episodes, args.cores)
     try:
         out["load_avg_1min"] = round(os.getloadavg()[0], 2)
     except OSError:
