@@ -309,6 +309,18 @@ class MapView(Protocol):
 
 
 @runtime_checkable
+class Scorer(Protocol):
+    """What a map agent asks of a scorer (exact POLo, POLo-R, POLo-2D, the baselines, POLoNet).
+
+    ``select_candidates`` picks the cells to score among the True cells of ``mask`` (all of them,
+    or a random subset for POLo-R style scorers, drawn with ``rng``); ``sums`` returns the
+    exploration and exploitation sums of each candidate (zeros where a scorer has one sum)."""
+
+    def select_candidates(self, mask: np.ndarray, rng: np.random.Generator) -> np.ndarray: ...
+    def sums(self, grid: ScoringGrid, candidates: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+
+
+@runtime_checkable
 class Simulator(Protocol):
     camera: CameraSpec
 

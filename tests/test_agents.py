@@ -48,6 +48,9 @@ class _TableScorer:
     def __init__(self, table):
         self.table, self.calls = table, []
 
+    def select_candidates(self, mask, rng):
+        return np.argwhere(mask)
+
     def sums(self, grid, cand):
         self.calls.append(np.asarray(cand).copy())
         v = self.table[cand[:, 0], cand[:, 1]].astype(np.float64)
@@ -88,3 +91,20 @@ def test_lazy_rescore_falls_back_to_a_full_scoring_when_the_test_fails(tmp_path)
     ag, grid, ok, cost = _lazy_setup(tmp_path, stale, fresh)
     assert ag._lazy_goal(grid, ok, cost) is None
     assert sum(len(c) for c in ag.scorer.calls) <= max(ag.lazy_rescore, 25) + ag.lazy_rescore
+
+
+def test_a_scorer_must_follow_the_contract(tmp_path):
+    from hydra.utils import instantiate
+
+    from polo.types import Scorer
+
+    cfg = compose_config(["agent=polo_r"], tmp_path)
+    agent = instantiate(cfg.agent)
+    assert isinstance(agent.scorer, Scorer)
+
+    class _NoSelect:
+        def sums(self, grid, cand):
+            return np.zeros(len(cand)), np.zeros(len(cand))
+
+    with pytest.raises(Exception, match="agent.scorer: _NoSelect is not a scorer"):
+        instantiate(cfg.agent, scorer=_NoSelect())  # Hydra wraps the ConfigError

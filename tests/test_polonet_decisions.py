@@ -31,6 +31,9 @@ def _room(n: int = 40) -> ScoringGrid:
 class _FakeScorer:
     delta = 0.05
 
+    def select_candidates(self, mask, rng):
+        return np.argwhere(mask)
+
     def sums(self, grid, cand):
         return np.ones(len(cand)), np.zeros(len(cand))
 

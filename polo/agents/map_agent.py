@@ -18,11 +18,11 @@ import math
 import numpy as np
 from scipy import ndimage
 
-from polo.errors import check_range
+from polo.errors import ConfigError, check_range
 from polo.planning.follower import BumpMemory, choose_action, sample_field
 from polo.planning.planner import GeodesicPlanner, PlanningMap, descend_path
 from polo.scoring.polo import combine_sums
-from polo.types import Action, AgentInfo, CameraSpec, MapView, Percept, Pose, Task
+from polo.types import Action, AgentInfo, CameraSpec, MapView, Percept, Pose, Scorer, Task
 
 
 class MapAgent:
@@ -260,7 +260,7 @@ class MapAgent:
 class ScorerAgent(MapAgent):
     """Goal = argmax over reachable candidate cells of a scorer (POLo, POLo-R, POLo-2D, POLoNet,
     Max Coverage, Max Object Probability). Candidates are explored, traversable cells of the
-    10 cm scoring grid around the agent; POLo-R style scorers (``scorer.num_candidates``) sample
+    10 cm scoring grid around the agent; POLo-R style scorers (``scorer.select_candidates``) sample
     that many uniformly."""
 
     def __init__(self, *, scorer, beta: float = 5.0, grid_size: int = 192,
@@ -271,6 +271,9 @@ class ScorerAgent(MapAgent):
         check_range("agent.grid_size", grid_size, 8)
         check_range("agent.switch_margin", switch_margin, 0)
         check_range("agent.lazy_rescore", lazy_rescore, 0)
+        if not isinstance(scorer, Scorer):
+            raise ConfigError("agent.scorer", f"{type(scorer).__name__} is not a scorer (it needs "
+                              "select_candidates(mask, rng) and sums(grid, candidates))")
         self.scorer = scorer
         self.beta = beta
         self.grid_size = grid_size
@@ -352,12 +355,10 @@ class ScorerAgent(MapAgent):
             goal = self._lazy_goal(grid, ok, cost)
             if goal is not None:
                 return goal
-        cand = np.argwhere(ok)
+        # the scorer decides which cells it scores (all, or a POLo-R style random subset)
+        cand = self.scorer.select_candidates(ok, self._rng)
         if len(cand) == 0:
             return None
-        k = getattr(self.scorer, "num_candidates", None)
-        if k is not None and len(cand) > k:
-            cand = cand[self._rng.choice(len(cand), size=int(k), replace=False)]
         current = -1
         if self._goal is not None:  # re-score the current goal if it is still a valid candidate
             gy, gx = g.world_to_cell(self._goal[0], self._goal[1])

@@ -77,6 +77,10 @@ class PoloNetScorer:
         return out
 
     # -- scorer interface ------------------------------------------------------------------------
+    def select_candidates(self, mask: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Every True cell of ``mask``: one forward pass scores the whole grid anyway."""
+        return np.argwhere(np.asarray(mask, bool)).astype(np.int64)
+
     def sums(self, grid: ScoringGrid, candidates: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Predicted (exploration, exploitation) sums at ``candidates`` ``(N, 2)`` (iy, ix)."""
         cand = np.asarray(candidates, dtype=np.int64).reshape(-1, 2)
