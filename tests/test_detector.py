@@ -203,7 +203,10 @@ def test_configs_instantiate():
     assert isinstance(instantiate(OmegaConf.load(root / "detector/gt.yaml")), GroundTruthDetector)
     d = instantiate(OmegaConf.load(root / "detector/detic_like.yaml"))
     assert isinstance(d, DeticLikeDetector) and d.confusion["cup"]["bowl"] == 0.08
-    m = instantiate(OmegaConf.load(root / "mapper/voxel3d.yaml"))
+    # the mapper references the simulator's robot height: compose it inside the whole config
+    from polo.testing import compose_config
+
+    m = instantiate(compose_config(["mapper=voxel3d"]).mapper)
     from polo.mapping import DistanceWeightedLikelihood, Voxel3DMapper
 
     assert isinstance(m, Voxel3DMapper) and isinstance(m.likelihood, DistanceWeightedLikelihood)
