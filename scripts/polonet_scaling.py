@@ -28,7 +28,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
-def evaluate_runs(runs: list[str], data_dir: str, max_pairs: int | None, threads: int) -> dict:
+def evaluate_runs(runs: list[str], data_dir: str, max_pairs: int | None, threads: int,
+                  final_only: bool = False) -> dict:
     import torch
 
     from polo.learning.checkpoint import load_checkpoint
@@ -40,6 +41,8 @@ def evaluate_runs(runs: list[str], data_dir: str, max_pairs: int | None, threads
     for run in runs:
         files = (sorted((Path(run) / "epochs").glob("epoch-*.pt"))
                  + sorted((Path(run) / "epochs").glob("step-*.pt")))
+        if final_only:  # only the checkpoint the run selected (its exported polonet.pt)
+            files = [Path(run) / "polonet.pt"]
         if not files:
             raise SystemExit(f"{run}: no epochs/epoch-*.pt or step-*.pt (train with "
                              "runner.export_epochs=true)")
@@ -52,9 +55,10 @@ def evaluate_runs(runs: list[str], data_dir: str, max_pairs: int | None, threads
                                   checkpoints={"polonet": str(f)}, max_pairs=max_pairs).run()
             row = r["rows"][0]
             _, m = load_checkpoint(f)
-            rows.append({"epoch": int(m["info"]["epoch"]) + 1,
-                         "global_step": int(m["info"]["global_step"]),
-                         "val_regret": m["metrics"].get("val/regret"),
+            inf, met = m.get("info", {}), m.get("metrics", {})
+            rows.append({"epoch": int(inf.get("epoch", inf.get("epochs", 0))) + 1,
+                         "global_step": int(inf.get("global_step", 0)),
+                         "val_regret": met.get("val/regret_best", met.get("val/regret")),
                          "mae": row["mae"], "mae_exploit_cells": row["mae_on_exploitation_cells"],
                          "regret_median": {k.split(",")[0]: v["median"]
                                            for k, v in row["regret"].items()},
@@ -136,6 +140,9 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--out", default="docs/results/polonet/scaling")
     ap.add_argument("--replot", action="store_true", help="only redraw <out>.png from <out>.json")
+    ap.add_argument("--final-only", action="store_true",
+                    help="evaluate only each run's selected checkpoint (polonet.pt), not every "
+                         "validation's export")
     ap.add_argument("--merge", action="store_true",
                     help="keep the runs already in <out>.json (re-evaluating only --runs)")
     args = ap.parse_args()
@@ -146,7 +153,8 @@ def main() -> None:
     else:
         if not args.runs:
             raise SystemExit("--runs: give at least one runner=train run directory")
-        res = evaluate_runs(args.runs, args.data_dir, args.max_pairs, args.threads)
+        res = evaluate_runs(args.runs, args.data_dir, args.max_pairs, args.threads,
+                            final_only=args.final_only)
         if args.merge and out.with_suffix(".json").exists():
             old = json.loads(out.with_suffix(".json").read_text())
             res["runs"] = {**old.get("runs", {}), **res["runs"]}
