@@ -106,8 +106,9 @@ def plot(res: dict, png: Path) -> None:
     ax.grid(alpha=0.3)
     ax = axes[1]
     # the data-size axis: runs from scratch with the full model and augmentation, same budget
+    # (runs recorded before these fields existed are not on this axis)
     axis = [run for run in res["runs"].values() if run["train_pairs"]
-            and not run.get("init_checkpoint") and run.get("skip", True)
+            and "init_checkpoint" in run and not run["init_checkpoint"] and run.get("skip", True)
             and run.get("augment", True) is not False]
     pts = sorted(((run["train_pairs"], min(run["epochs"], key=lambda r: r["val_regret"]
                                            if r["val_regret"] is not None else r["mae"]))
