@@ -61,25 +61,23 @@ def register_resolvers() -> None:
         OmegaConf.register_new_resolver("polo_sweepname", sweep_name)
 
 
-def _user_error(exc: BaseException) -> PoloError | None:
-    """The PoloError behind an exception (Hydra wraps errors raised during instantiate)."""
-    seen = 0
-    while exc is not None and seen < 10:
-        if isinstance(exc, PoloError):
-            return exc
+def _chain(exc: BaseException, limit: int = 10):
+    """``exc`` and the exceptions behind it (Hydra wraps errors raised during instantiate)."""
+    for _ in range(limit):
+        if exc is None:
+            return
+        yield exc
         exc = exc.__cause__ or exc.__context__
-        seen += 1
-    return None
+
+
+def _user_error(exc: BaseException) -> PoloError | None:
+    """The PoloError behind an exception, if any."""
+    return next((e for e in _chain(exc) if isinstance(e, PoloError)), None)
 
 
 def _root(exc: BaseException) -> BaseException:
-    """The innermost cause of an exception chain (Hydra wraps errors raised in instantiate)."""
-    for _ in range(10):
-        nxt = exc.__cause__ or exc.__context__
-        if nxt is None:
-            break
-        exc = nxt
-    return exc
+    """The innermost cause of an exception chain."""
+    return list(_chain(exc))[-1]
 
 
 def run_from_config(cfg: DictConfig):

@@ -62,9 +62,14 @@ def strip_config(cfg: dict) -> dict:
     return cfg
 
 
+def digest(obj, n: int = 16) -> str:
+    """``n`` hex digits of SHA-256 over ``obj`` as canonical JSON (sorted keys)."""
+    return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:n]
+
+
 def config_hash(cfg: dict) -> str:
     """16 hex digits identifying a resolved config (without the resumable keys)."""
-    return hashlib.sha256(json.dumps(strip_config(cfg), sort_keys=True).encode()).hexdigest()[:16]
+    return digest(strip_config(cfg))
 
 
 BEHAVIOUR_GLOBS = ("polo/**/*.py", "polo/assets/**/*.pt", "polo/assets/**/*.zip",

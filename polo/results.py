@@ -28,6 +28,15 @@ def jsonable(obj):
     return obj
 
 
+def write_text_atomic(path: str | Path, text: str) -> None:
+    """Write ``text`` to ``path`` through ``<path>.tmp`` and a rename: readers never see half a
+    file, and a failed write leaves the previous version in place."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text, encoding="utf-8")
+    tmp.replace(path)
+
+
 def append_jsonl(path: str | Path, record: dict) -> None:
     """Append one record and flush it to disk (a crash loses at most the record in flight)."""
     line = json.dumps(jsonable(record), separators=(",", ":"))

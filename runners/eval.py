@@ -30,7 +30,7 @@ from polo.episode import run_episode
 from polo.errors import ConfigError, PoloError, check_choice, check_int, check_range
 from polo.metrics.episode import METRIC_KEYS, aggregate
 from polo.provenance import code_version, config_hash, display_path, source_hash, strip_config
-from polo.results import append_jsonl, jsonable, read_jsonl
+from polo.results import append_jsonl, jsonable, read_jsonl, write_text_atomic
 
 log = logging.getLogger(__name__)
 
@@ -180,12 +180,7 @@ class EvalRunner:
                                   f"other code (code_hash {', '.join(other)}; this code is "
                                   f"{mine_code}); resume in a new hydra.run.dir, or pass "
                                   "runner.accept_code_change=true to mix them")
-        try:
-            tmp = cfg_path.with_suffix(".json.tmp")
-            tmp.write_text(json.dumps(mine, indent=1, sort_keys=True))
-            tmp.replace(cfg_path)
-        except OSError as exc:
-            raise _os_error(self.output_dir, exc) from None
+        self._write_json("run_config.json", mine, sort_keys=True)
         return done
 
     def _episode_list(self):
@@ -266,12 +261,11 @@ class EvalRunner:
             if self.logger is not None:
                 self.logger.finish(exit_code)
 
-    def _write_json(self, name: str, obj) -> None:
+    def _write_json(self, name: str, obj, sort_keys: bool = False) -> None:
         """Write ``obj`` as strict JSON (NaN -> null), atomically (tmp file + rename)."""
-        tmp = self.output_dir / f"{name}.tmp"
         try:
-            tmp.write_text(json.dumps(jsonable(obj), indent=1, default=str, allow_nan=False))
-            tmp.replace(self.output_dir / name)
+            write_text_atomic(self.output_dir / name, json.dumps(
+                jsonable(obj), indent=1, sort_keys=sort_keys, default=str, allow_nan=False))
         except OSError as exc:
             raise _os_error(self.output_dir, exc) from None
 

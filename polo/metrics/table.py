@@ -28,8 +28,8 @@ import numpy as np
 from polo.errors import ConfigError, DataFileError
 from polo.metrics.episode import mean_ci95
 from polo.metrics.paired import PairedDiff, paired_difference, wilson
-from polo.provenance import display_path, strip_config
-from polo.results import read_jsonl
+from polo.provenance import digest, display_path, strip_config
+from polo.results import read_jsonl, write_text_atomic
 
 # (record key, column title, scale, decimals): the paper's columns
 COLUMNS = (
@@ -232,10 +232,7 @@ def incomplete_runs(runs: list[RunDir]) -> list[RunDir]:
 def _row_split(run: RunDir, record: dict) -> str:
     if record.get("split"):
         return str(record["split"])
-    try:
-        return str(json.loads((run.path / "run_config.json").read_text())["runner"]["split"])
-    except (OSError, ValueError, KeyError, TypeError):
-        return "?"
+    return str((run.config or {}).get("runner.split", "?"))
 
 
 def build_table(sweep_dir: str | Path, *, exclude: str | Path | None = None,
@@ -258,7 +255,7 @@ def build_table(sweep_dir: str | Path, *, exclude: str | Path | None = None,
             cfg = dict(run.config or {})
             if agent in beta_free:
                 cfg.pop("agent.beta", None)
-            variant = (_digest(cfg) if run.config is not None
+            variant = (digest(cfg, 12) if run.config is not None
                        else str(rec.get("config_hash") or ""))
             row = rows.setdefault((*key, variant), Row(*key, variant=variant, config=cfg))
             ids = seen.setdefault((*key, variant), set())
@@ -294,12 +291,6 @@ def build_table(sweep_dir: str | Path, *, exclude: str | Path | None = None,
         corrupt=[r for r in runs if r.corrupt_lines],
         sweep_dir=sweep_dir,
     )
-
-
-def _digest(cfg: dict) -> str:
-    import hashlib
-
-    return hashlib.sha256(json.dumps(cfg, sort_keys=True, default=str).encode()).hexdigest()[:12]
 
 
 def _label_variants(rows: list[Row]) -> None:
@@ -418,6 +409,11 @@ def paired_rows(table: Table, paper: dict | None = None,
     return out
 
 
+def _agent_name(paper: dict | None, r: Row) -> str:
+    """Display name of a row's agent, with the label of what sets the row apart (if any)."""
+    return display_name(paper, r.agent) + (f" [{r.label}]" if r.label else "")
+
+
 def _row_name(paper: dict | None, r: Row) -> str:
     beta = "" if r.beta is None else f" β={_fmt_beta(r.beta)}"
     det = "" if r.detector == "detic_like" else f" ({r.detector})"
@@ -434,8 +430,7 @@ def to_markdown(table: Table, paper: dict | None = None, order: list[str] | None
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         p = paper_lookup(paper, r)
-        name = display_name(paper, r.agent) + (f" [{r.label}]" if r.label else "")
-        name += "" if r.status == "ok" else f" ({r.status})"
+        name = _agent_name(paper, r) + ("" if r.status == "ok" else f" ({r.status})")
         cells = [name, _fmt_beta(r.beta), r.detector, r.split, str(len(r.episodes))]
         cells += [_fmt(*r.metric(k, s), d) for k, _, s, d in COLUMNS]
         cells += [f"{p[k]:.{d}f}" if k in p else "n/a" for k, _, _, d in COLUMNS]
@@ -453,8 +448,7 @@ def to_markdown(table: Table, paper: dict | None = None, order: list[str] | None
             k = int(round(sum(float(e.get("success") or 0) for e in r.episodes)))
             lo, hi = wilson(k, n)
             succ = "n/a" if not n else f"{100 * k / n:.1f} [{100 * lo:.1f}, {100 * hi:.1f}]"
-            name = display_name(paper, r.agent) + (f" [{r.label}]" if r.label else "")
-            lines.append(f"| {name} | {_fmt_beta(r.beta)} | {r.detector} | "
+            lines.append(f"| {_agent_name(paper, r)} | {_fmt_beta(r.beta)} | {r.detector} | "
                          f"{r.split} | {n} | {succ} | {_fmt(r.metric('spl')[0], math.nan, 3)} | "
                          f"{_fmt(r.ratio('explored_area'), math.nan, 2)} | "
                          f"{_fmt(r.ratio('checked_area'), math.nan, 3)} |")
@@ -588,9 +582,7 @@ def write_table(sweep_dir: str | Path, output_dir: str | Path | None = None, *,
     files = {"table.md": to_markdown(table, paper, order), "table.csv": to_csv(table, paper, order),
              "detector_gap.json": json.dumps(detector_gaps(table, paper), indent=1)}
     for name, text in files.items():
-        tmp = out / f"{name}.tmp"
-        tmp.write_text(text, encoding="utf-8")
-        tmp.replace(out / name)
+        write_text_atomic(out / name, text)
     if plot:
         plot_curves(table, out / "curves.png", paper, order)
     for run in table.failed:
