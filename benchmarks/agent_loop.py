@@ -16,6 +16,21 @@ per-component breakdown (ms per step) and, on the last line, one JSON object.
 ``polo_exact`` (exact POLo on every reachable cell, the reference POLoNet approximates) is
 included for the record: its dense scoring is seconds per decision on one core, so it runs far
 below the target by construction; the targets apply to the paper's agents.
+
+Before / after in one sitting:
+
+    python benchmarks/agent_loop.py --baseline HEAD~3 --agents fbe,max_coverage,polo_r
+
+checks the baseline commit out beside this tree (a detached ``git worktree`` under the system
+temp dir), runs this same measurement script once against each tree per agent, alternating
+which goes first, and prints both tables side by side with the ratios. It also compares every
+episode's outcome (success, SPL, E/D, CP/D, steps, final pose): a speed change that is meant to
+be exact must report every episode identical.
+
+Every figure is measured twice: wall time and the process CPU time (all threads, so the
+software-GL renderer's threads count). On a busy machine the wall figures include time spent
+waiting for a core; the CPU figures do not, so they are the ones to compare against the
+targets when the 1-minute load average exceeds the core count (the JSON records it).
 """
 
 from __future__ import annotations
@@ -25,12 +40,15 @@ import cProfile
 import json
 import os
 import pstats
+import subprocess
 import sys
+import tempfile
 import time
 from collections import defaultdict
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+# the tree whose code is measured: this repository, or the baseline checkout of --baseline
+ROOT = Path(os.environ.get("POLO_BENCH_TREE") or Path(__file__).resolve().parents[1])
 sys.path.insert(0, str(ROOT))
 os.environ.setdefault("MUJOCO_GL", "egl")
 THREADS = os.environ.get("POLO_BENCH_THREADS", "1")
@@ -40,32 +58,43 @@ for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS
 OVMM_BASELINE_STEPS_PER_S = 24.0  # home-robot OVMM heuristic baseline (reported figure)
 
 
-def timed(obj, name, bucket):
+def timed(obj, name, bucket, cpu):
+    """Wrap ``obj.name`` to add its wall time to ``bucket[name]`` and CPU time to ``cpu[name]``."""
     fn = getattr(obj, name)
 
     def wrapper(*a, **k):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         out = fn(*a, **k)
         bucket[name] += time.perf_counter() - t
+        cpu[name] += time.process_time() - c
         return out
 
     setattr(obj, name, wrapper)
 
 
 class TimedDetector:
-    """Wraps a detector and accumulates the time spent in it."""
+    """Wraps a detector and accumulates the wall and CPU time spent in it."""
 
     def __init__(self, det):
-        self.det, self.seconds = det, 0.0
+        self.det, self.seconds, self.cpu_seconds = det, 0.0, 0.0
 
     def reset(self, **kw):
         self.det.reset(**kw)
 
     def __call__(self, obs):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         r = self.det(obs)
         self.seconds += time.perf_counter() - t
+        self.cpu_seconds += time.process_time() - c
         return r
+
+
+OUTCOME_KEYS = ("success", "spl", "e_d", "cp_d", "steps", "called_stop", "final_pose")
+
+
+def outcome(res: dict) -> dict:
+    """The part of an episode's result a speed change must not move."""
+    return {k: res[k] for k in OUTCOME_KEYS}
 
 
 def profile_rows(prof, steps: int, top: int) -> list[dict]:
@@ -137,6 +166,176 @@ def build(agent: str, detector: str, tmp: str):
             instantiate(cfg.agent))
 
 
+def measure_agent(name: str, args, tmp: str) -> dict:
+    """Steps/s and ms per step by component (wall and CPU) of ``name`` on the val episodes."""
+    from polo.episode import run_episode
+
+    sim, det, mapper, agent = build(name, args.detector, tmp)
+    eps = sim.episodes("val", args.episodes + 1)
+    # warm-up episode: numba caches, house compile, first GL context
+    run_episode(sim=sim, detector=det, mapper=mapper, agent=agent, episode=eps[-1], max_steps=20)
+    bucket: dict = defaultdict(float)
+    cpu: dict = defaultdict(float)
+    timed(sim, "step", bucket, cpu)
+    if mapper is not None:
+        timed(mapper, "update", bucket, cpu)
+    timed(agent, "act", bucket, cpu)
+    timed_det = TimedDetector(det)
+    steps, loop, loop_cpu, wall = 0, 0.0, 0.0, 0.0
+    outcomes = []
+    prof = cProfile.Profile() if args.profile else None
+    for ep in eps[: args.episodes]:
+        if prof is not None:
+            prof.enable()
+        c0 = time.process_time()
+        res = run_episode(sim=sim, detector=timed_det, mapper=mapper, agent=agent, episode=ep,
+                          max_steps=args.max_steps or None)
+        c1 = time.process_time()
+        if prof is not None:
+            prof.disable()
+        wall += res["wall_time_s"]
+        steps += res["steps"]
+        loop += res["steps"] / res["steps_per_s"]
+        # CPU of the loop: the episode's CPU less its reset's share (reset is timed in wall only)
+        loop_cpu += (c1 - c0) * (1.0 - res["reset_time_s"] / max(res["wall_time_s"], 1e-9))
+        outcomes.append({"episode_id": ep.episode_id, **outcome(res)})
+    row: dict = {}
+    if prof is not None:
+        print(f"{name}: profile of {steps} steps (own time, top {args.top})")
+        row["profile"] = profile_rows(prof, steps, args.top)
+    bucket["detector"] = timed_det.seconds
+    cpu["detector"] = timed_det.cpu_seconds
+    n = max(steps, 1)
+
+    def per_step(b: dict, total: float) -> dict:
+        per = {k: round(1000 * v / n, 3) for k, v in b.items()}
+        per["other_incl_coverage_metrics"] = round(1000 * total / n - sum(per.values()), 3)
+        return per
+
+    per, per_cpu = per_step(bucket, loop), per_step(cpu, loop_cpu)
+    sps = steps / loop if loop > 0 else float("nan")
+    row.update({
+        "steps": steps,
+        "steps_per_s": round(sps, 1),
+        "cpu_steps_per_s": round(steps / loop_cpu, 1) if loop_cpu > 0 else float("nan"),
+        "ratio_vs_ovmm_baseline": round(sps / OVMM_BASELINE_STEPS_PER_S, 2),
+        "ms_per_step": per,
+        "cpu_ms_per_step": per_cpu,
+        "fixed_ms_per_step": round(sum(v for k, v in per.items() if k != "act"), 3),
+        "cpu_fixed_ms_per_step": round(sum(v for k, v in per_cpu.items() if k != "act"), 3),
+        "s_per_episode": round(wall / max(args.episodes, 1), 2),
+        "whole_episodes": not args.max_steps,
+        "outcomes": outcomes,
+    })
+    print(f"{name:>14}: {sps:6.1f} steps/s wall, {row['cpu_steps_per_s']:6.1f} CPU "
+          f"(fixed {row['fixed_ms_per_step']:.2f} / CPU {row['cpu_fixed_ms_per_step']:.2f} ms; "
+          f"{per})", flush=True)
+    return row
+
+
+def load_avg() -> float | None:
+    try:
+        return round(os.getloadavg()[0], 2)
+    except OSError:
+        return None
+
+
+def measure(args) -> dict:
+    import torch
+
+    torch.set_num_threads(int(THREADS))
+    out: dict = {"benchmark": "agent_loop", "threads": int(THREADS), "cores": os.cpu_count(),
+                 "episodes": args.episodes, "max_steps": args.max_steps,
+                 "ovmm_baseline_steps_per_s": OVMM_BASELINE_STEPS_PER_S, "agents": {}}
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in args.agents.split(","):
+            row = measure_agent(name, args, tmp)
+            if "profile" in row:
+                out.setdefault("profile", {})[name] = row.pop("profile")
+            out["agents"][name] = row
+    if args.project:
+        out["projection"] = project_table(out["agents"], args.table_episodes, args.cores)
+    out["load_avg_1min"] = load_avg()
+    return out
+
+
+# ---------------------------------------------------------------------- before / after
+def _git(*cmd: str, cwd: Path = ROOT) -> str:
+    r = subprocess.run(["git", *cmd], cwd=cwd, capture_output=True, text=True)
+    if r.returncode != 0:
+        sys.exit(f"agent_loop: git {' '.join(cmd)} failed: {r.stderr.strip() or r.stdout.strip()}")
+    return r.stdout.strip()
+
+
+def _child(tree: Path, agent: str, args) -> dict:
+    """This script, run against the code of ``tree`` for one agent; its JSON line."""
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--agents", agent,
+           "--detector", args.detector, "--episodes", str(args.episodes),
+           "--max-steps", str(args.max_steps)]
+    env = dict(os.environ, PYTHONPATH=str(tree), POLO_BENCH_TREE=str(tree))
+    r = subprocess.run(cmd, cwd=tree, env=env, capture_output=True, text=True)
+    lines = [ln for ln in r.stdout.splitlines() if ln.startswith("{")]
+    if r.returncode != 0 or not lines:
+        tail = (r.stderr or r.stdout).strip().splitlines()[-1:] or ["no output"]
+        sys.exit(f"agent_loop: {agent} on {tree} failed (exit {r.returncode}): {tail[0]}")
+    return json.loads(lines[-1])["agents"][agent]
+
+
+def compare(args) -> dict:
+    """Run the measurement against ``--baseline`` and this tree, agent by agent."""
+    base_rev = _git("rev-parse", "--short", args.baseline)
+    head_rev = _git("rev-parse", "--short", "HEAD")
+    dirty = bool(_git("status", "--porcelain", "--untracked-files=no"))
+    trees = {}
+    with tempfile.TemporaryDirectory(prefix="polo_baseline_") as tmp:
+        base_tree = Path(tmp) / base_rev
+        _git("worktree", "add", "--detach", "--quiet", str(base_tree), base_rev)
+        try:
+            trees = {"baseline": base_tree, "current": ROOT}
+            rows: dict = {"baseline": {}, "current": {}}
+            for k, agent in enumerate(args.agents.split(",")):
+                order = ["baseline", "current"] if k % 2 == 0 else ["current", "baseline"]
+                for which in order:
+                    rows[which][agent] = _child(trees[which], agent, args)
+                    r = rows[which][agent]
+                    print(f"  {which:>8} {agent:>14}: {r['steps_per_s']:6.1f} steps/s wall, "
+                          f"{r['cpu_steps_per_s']:6.1f} CPU", flush=True)
+        finally:
+            _git("worktree", "remove", "--force", str(base_tree))
+    out = {"benchmark": "agent_loop_compare", "baseline": base_rev,
+           "current": head_rev + ("+dirty" if dirty else ""), "episodes": args.episodes,
+           "max_steps": args.max_steps, "detector": args.detector, "threads": int(THREADS),
+           "cores": os.cpu_count(), "agents": {}}
+    print(f"\nbaseline {out['baseline']} vs current {out['current']} ({args.episodes} val "
+          f"episodes per agent, {THREADS} thread(s), load {load_avg()})")
+    hdr = (f"{'agent':>14} | {'steps/s old':>11} {'new':>6} {'x':>5} | {'CPU steps/s old':>15} "
+           f"{'new':>6} {'x':>5} | {'CPU fixed ms old':>16} {'new':>6} | {'CPU act ms old':>14} "
+           f"{'new':>6} | episodes identical")
+    print(hdr)
+    print("-" * len(hdr))
+    for agent in args.agents.split(","):
+        b, c = rows["baseline"][agent], rows["current"][agent]
+        pairs = list(zip(b["outcomes"], c["outcomes"], strict=True))
+        same = sum(x == y for x, y in pairs)
+        diff = [y["episode_id"] for x, y in pairs if x != y]
+        out["agents"][agent] = {
+            "baseline": b, "current": c,
+            "speedup_wall": round(c["steps_per_s"] / b["steps_per_s"], 3),
+            "speedup_cpu": round(c["cpu_steps_per_s"] / b["cpu_steps_per_s"], 3),
+            "episodes_identical": same, "episodes_differing": diff,
+        }
+        a = out["agents"][agent]
+        print(f"{agent:>14} | {b['steps_per_s']:11.1f} {c['steps_per_s']:6.1f} "
+              f"{a['speedup_wall']:5.2f} | {b['cpu_steps_per_s']:15.1f} "
+              f"{c['cpu_steps_per_s']:6.1f} "
+              f"{a['speedup_cpu']:5.2f} | {b['cpu_fixed_ms_per_step']:16.2f} "
+              f"{c['cpu_fixed_ms_per_step']:6.2f} | {b['cpu_ms_per_step']['act']:14.2f} "
+              f"{c['cpu_ms_per_step']['act']:6.2f} | {same}/{len(c['outcomes'])}"
+              + (f" (differ: {', '.join(diff)})" if diff else ""))
+    out["load_avg_1min"] = load_avg()
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--agents",
@@ -153,69 +352,20 @@ def main() -> None:
     ap.add_argument("--profile", action="store_true",
                     help="cProfile the timed episodes of each agent and print the top functions")
     ap.add_argument("--top", type=int, default=25, help="functions listed per agent (--profile)")
+    ap.add_argument("--baseline", metavar="REV",
+                    help="also run the same measurement on git revision REV (checked out beside "
+                         "this tree) and print old vs new with ratios and an episode check")
+    ap.add_argument("--json-out", type=Path, help="also write the JSON result to this file")
     args = ap.parse_args()
-
-    import tempfile
-
-    import torch
-
-    torch.set_num_threads(int(THREADS))
-    from polo.episode import run_episode
-
-    out: dict = {"benchmark": "agent_loop", "threads": int(THREADS), "cores": os.cpu_count(),
-                 "episodes": args.episodes, "max_steps": args.max_steps,
-                 "ovmm_baseline_steps_per_s": OVMM_BASELINE_STEPS_PER_S, "agents": {}}
-    with tempfile.TemporaryDirectory() as tmp:
-        for name in args.agents.split(","):
-            sim, det, mapper, agent = build(name, args.detector, tmp)
-            eps = sim.episodes("val", args.episodes + 1)
-            # warm-up episode: numba caches, house compile, first GL context
-            run_episode(sim=sim, detector=det, mapper=mapper, agent=agent, episode=eps[-1],
-                        max_steps=20)
-            bucket: dict = defaultdict(float)
-            timed(sim, "step", bucket)
-            timed(mapper, "update", bucket)
-            timed(agent, "act", bucket)
-            timed_det = TimedDetector(det)
-
-            steps = 0
-            loop = 0.0
-            wall = 0.0
-            prof = cProfile.Profile() if args.profile else None
-            for ep in eps[: args.episodes]:
-                if prof is not None:
-                    prof.enable()
-                res = run_episode(sim=sim, detector=timed_det, mapper=mapper, agent=agent,
-                                  episode=ep, max_steps=args.max_steps or None)
-                wall += res["wall_time_s"]
-                if prof is not None:
-                    prof.disable()
-                steps += res["steps"]
-                loop += res["steps"] / res["steps_per_s"]
-            if prof is not None:
-                print(f"{name}: profile of {steps} steps (own time, top {args.top})")
-                out.setdefault("profile", {})[name] = profile_rows(prof, steps, args.top)
-            bucket["detector"] = timed_det.seconds
-            per = {k: round(1000 * v / max(steps, 1), 3) for k, v in bucket.items()}
-            other = 1000 * loop / max(steps, 1) - sum(per.values())
-            per["other_incl_coverage_metrics"] = round(other, 3)
-            sps = steps / loop if loop > 0 else float("nan")
-            out["agents"][name] = {
-                "steps": steps,
-                "steps_per_s": round(sps, 1),
-                "ratio_vs_ovmm_baseline": round(sps / OVMM_BASELINE_STEPS_PER_S, 2),
-                "ms_per_step": per,
-                "s_per_episode": round(wall / max(args.episodes, 1), 2),
-                "whole_episodes": not args.max_steps,
-            }
-            print(f"{name:>14}: {sps:6.1f} steps/s  ({per})", flush=True)
-    if args.project:
-        out["projection"] = project_table(out["agents"], args.table_episodes, args.cores)
-    try:
-        out["load_avg_1min"] = round(os.getloadavg()[0], 2)
-    except OSError:
-        pass
-    print(json.dumps(out))
+    if args.episodes < 1:
+        ap.error("--episodes must be at least 1")
+    if args.baseline and (args.profile or args.project):
+        ap.error("--baseline compares speed and outcomes; run --profile / --project on their own")
+    out = compare(args) if args.baseline else measure(args)
+    text = json.dumps(out)
+    if args.json_out:
+        args.json_out.write_text(text + "\n")
+    print(text)
 
 
 if __name__ == "__main__":

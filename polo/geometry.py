@@ -13,13 +13,28 @@ from polo.types import CameraSpec, Pose
 
 
 def camera_rotation(yaw: float, tilt_deg: float) -> np.ndarray:
-    """World-from-camera rotation (columns: camera x right, y down, z forward in world coords)."""
+    """World-from-camera rotation (columns: camera x right, y down, z forward in world coords).
+
+    ``down = forward x right`` is written out (the same products and differences as
+    ``np.cross``, so the same bits) and the last pose's matrix is reused: the simulator, the
+    mapper and the metrics all ask for it once per step."""
+    key = (yaw, tilt_deg)
+    last = _LAST_ROTATION[0]  # one (key, matrix) tuple: a thread reads a consistent pair
+    if last is not None and last[0] == key:
+        return last[1].copy()
     t = math.radians(tilt_deg)
     c, s = math.cos(yaw), math.sin(yaw)
-    forward = np.array([c * math.cos(t), s * math.cos(t), math.sin(t)])
-    right = np.array([s, -c, 0.0])
-    down = np.cross(forward, right)
-    return np.stack([right, down, forward], axis=1)
+    ct, st = math.cos(t), math.sin(t)
+    fx, fy, fz = c * ct, s * ct, st
+    rx, ry = s, -c
+    # forward x right with right = (rx, ry, 0)
+    down = (fy * 0.0 - fz * ry, fz * rx - fx * 0.0, fx * ry - fy * rx)
+    rot = np.array([[rx, down[0], fx], [ry, down[1], fy], [0.0, down[2], fz]])
+    _LAST_ROTATION[0] = (key, rot)
+    return rot.copy()
+
+
+_LAST_ROTATION: list = [None]
 
 
 def camera_position(pose: Pose, camera: CameraSpec) -> np.ndarray:

@@ -378,3 +378,27 @@ def test_room_views_and_coarse_carving_agrees_with_exact():
     assert xyz.shape == (500, 3) and p.shape == (500,)
     cam = camera_position(poses[0], CAM)
     assert np.all(np.abs(xyz[:, :2] - cam[:2]) < 6.2)
+
+
+def test_camera_rotation_is_orthonormal_and_matches_the_cross_product():
+    """The written-out ``down = forward x right`` gives np.cross's bits, and the reused matrix of
+    the last pose is a copy (callers may modify what they get)."""
+    import math
+
+    from polo.geometry import camera_rotation
+
+    rng = np.random.default_rng(3)
+    for yaw, tilt in [(0.0, -30.0), (math.pi, 0.0), (-math.pi / 2, -90.0)] + [
+        (float(y), float(t)) for y, t in zip(rng.uniform(-7, 7, 200), rng.uniform(-90, 90, 200),
+                                             strict=True)
+    ]:
+        rot = camera_rotation(yaw, tilt)
+        t = math.radians(tilt)
+        c, s = math.cos(yaw), math.sin(yaw)
+        forward = np.array([c * math.cos(t), s * math.cos(t), math.sin(t)])
+        right = np.array([s, -c, 0.0])
+        ref = np.stack([right, np.cross(forward, right), forward], axis=1)
+        assert rot.tobytes() == ref.tobytes()
+        np.testing.assert_allclose(rot.T @ rot, np.eye(3), atol=1e-12)
+        rot[:] = 0.0  # a caller's edit does not leak into the next call
+        assert camera_rotation(yaw, tilt).tobytes() == ref.tobytes()

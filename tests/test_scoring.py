@@ -109,6 +109,10 @@ def test_fast_matches_reference(case):
         np.testing.assert_allclose(got[0], ref[0], rtol=1e-9, atol=1e-12)
         np.testing.assert_allclose(got[1], ref[1], rtol=1e-9, atol=1e-12)
         np.testing.assert_array_equal(got[2], ref[2])
+    # the count-only pass (Max Coverage) counts exactly the reference's UNKNOWN voxels
+    counts = scorer.visibility(grid, cands, with_sums=False)
+    np.testing.assert_array_equal(counts[2], ref[2])
+    assert not counts[0].any() and not counts[1].any()
 
 
 def _agent_like_grid(z: int, n: int, seed: int) -> ScoringGrid:
@@ -142,6 +146,7 @@ def test_fast_matches_reference_on_agent_like_maps(z, seed):
     np.testing.assert_allclose(got[0], ref[0], rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(got[1], ref[1], rtol=1e-9, atol=1e-12)
     np.testing.assert_array_equal(got[2], ref[2])
+    np.testing.assert_array_equal(scorer.visibility(grid, cands, with_sums=False)[2], ref[2])
 
 
 @settings(max_examples=20, deadline=None)

@@ -55,7 +55,7 @@ class GainScorer(PoloScorer):
         )
 
     def sums(self, grid: ScoringGrid, candidates: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        _, _, n_unknown = self.visibility(grid, candidates)
+        _, _, n_unknown = self.visibility(grid, candidates, with_sums=False)
         gain = n_unknown.astype(np.float64)
         return gain, np.zeros_like(gain)
 

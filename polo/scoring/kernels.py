@@ -162,10 +162,13 @@ def visibility_sums(
     inv_dist,
     full_mask,
     n_threads,
+    with_sums=True,
 ):
     """Per candidate: (sum p/d over visible voxels with p < delta, same with p >= delta,
     number of visible UNKNOWN voxels), on the order-space arrays of :func:`column_major` and the
-    table of :func:`inverse_distances`.
+    table of :func:`inverse_distances`. ``with_sums=False`` counts the UNKNOWN voxels only (the
+    two sums come back as zeros): Max Coverage needs no more, and the count skips the float
+    pass over every visible voxel.
 
     The cover mask of layer ``layer_order[j]`` in column i of azimuth a is
     ``(~0 << shift_lo[a, i, j]) & (~0 >> shift_hi[a, i, j])`` and ``layers[a, i]`` flags the j
@@ -261,7 +264,12 @@ def visibility_sums(
         xb = min(nx, x0 + rmax + 1)
         # few columns seen (rays stopped early): walk the list; else a raster pass over the
         # range (sequential reads of the probabilities and the distance table)
-        if 3 * n_touched < (yb - ya) * (xb - xa):
+        if not with_sums:
+            for t in range(n_touched):
+                cell = cells[t]
+                y = cell // nx
+                nu += _popcount(mine[cell] & unknown[y, cell - y * nx])
+        elif 3 * n_touched < (yb - ya) * (xb - xa):
             for t in range(n_touched):
                 cell = cells[t]
                 y = cell // nx

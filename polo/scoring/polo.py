@@ -183,9 +183,12 @@ class PoloScorer:
 
     # -- the expensive part -----------------------------------------------------------------
     def visibility(
-        self, grid: ScoringGrid, candidates: np.ndarray
+        self, grid: ScoringGrid, candidates: np.ndarray, with_sums: bool = True
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(explore, exploit, n_unknown) per candidate, float64/float64/int64 (N,)."""
+        """(explore, exploit, n_unknown) per candidate, float64/float64/int64 (N,).
+
+        ``with_sums=False``: only ``n_unknown`` is computed (explore and exploit are zeros) on
+        the numba backend, which skips the float pass over the visible voxels."""
         grid, rs = self._prepare(grid)
         c = check_candidates(grid, candidates)
         if len(c) == 0:
@@ -227,6 +230,7 @@ class PoloScorer:
                 inv_dist,
                 np.uint64(tr.full_mask),
                 n_threads,
+                bool(with_sums),
             )
         finally:
             numba.set_parallel_chunksize(old_chunk)
