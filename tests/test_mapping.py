@@ -402,3 +402,29 @@ def test_camera_rotation_is_orthonormal_and_matches_the_cross_product():
         np.testing.assert_allclose(rot.T @ rot, np.eye(3), atol=1e-12)
         rot[:] = 0.0  # a caller's edit does not leak into the next call
         assert camera_rotation(yaw, tilt).tobytes() == ref.tobytes()
+
+
+def test_max_goal_probability_equals_brute_force_over_occupied_voxels():
+    """The incremental argmax (dirty columns refreshed in one pass) gives the highest p over
+    the occupied voxels, and the first such voxel in (y, x) order, frame after frame."""
+    scene = _table_scene()
+    m = small_mapper()
+    rng = np.random.default_rng(5)
+    m.reset(Pose(-2.0, 0.0, 0.0), CAM, None)
+    for k in range(6):
+        pose = Pose(-2.0 + 0.5 * k, 0.3 * math.sin(k), 0.2 * k - 0.5)
+        obs = scene.render(pose, CAM)
+        recp = (obs.instance_ids == 10).astype(np.float32)
+        goal = recp * rng.uniform(0.0, 0.95)
+        m.update(obs, Detection(goal.astype(np.float32), recp))
+        p, xyz = m.max_goal_probability()
+        occ = m.log_odds_occ > m.thr_occ
+        logits = np.where(occ, m.log_odds_prob_relative, -np.inf)
+        col = logits.max(axis=0)
+        if not np.isfinite(col).any():
+            assert p == 0.0 and np.isnan(xyz).all()
+            continue
+        iy, ix = np.unravel_index(int(np.argmax(col)), col.shape)
+        iz = int(np.argmax(logits[:, iy, ix]))
+        assert p == pytest.approx(1.0 / (1.0 + math.exp(-(float(col[iy, ix]) + m.l0))), rel=1e-12)
+        np.testing.assert_allclose(xyz, m.grid3d.voxel_centres(iz, iy, ix))

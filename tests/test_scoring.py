@@ -325,6 +325,21 @@ def test_gain_and_max_prob():
     assert MaxProbScorer(num_candidates=5).num_candidates == 5
 
 
+@pytest.mark.parametrize("reach", [0.0, 0.05, 0.34, 1.0, 1.55])
+def test_max_prob_row_decomposition_equals_the_disk_filter(reach):
+    """The row-by-row disk max of MaxProbScorer is exactly scipy's footprint max filter."""
+    from scipy.ndimage import maximum_filter
+
+    rng = np.random.default_rng(int(reach * 100))
+    for shape in [(5, 40, 40), (3, 17, 61), (2, 1, 9)]:
+        prob = (rng.random(shape) * (rng.random(shape) < 0.05)).astype(np.float32)
+        grid = make_grid(np.zeros(shape, np.int8), prob)
+        m = MaxProbScorer(reach=reach)
+        ref = maximum_filter(prob.max(axis=0), footprint=m.disk(grid.grid.resolution),
+                             mode="constant", cval=0.0)
+        assert m.reach_max(grid).tobytes() == ref.tobytes()
+
+
 def test_sample_candidates():
     mask = np.zeros((10, 10), bool)
     mask[2:5, 3:8] = True

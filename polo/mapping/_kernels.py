@@ -328,19 +328,31 @@ def apply_prob(
 
 
 @njit(cache=True, nogil=True)
-def column_max(occ, dprob, thr_occ, ys, xs, colmax, colarg):  # pragma: no cover - compiled
-    """Recompute, for the given columns, the max relative log-odds over occupied voxels."""
+def goal_argmax(occ, dprob, thr_occ, dirty, colmax, colarg, y0, y1, x0, x1):  # pragma: no cover
+    """One pass over the columns [y0, y1) x [x0, x1): recompute the dirty ones (``colmax`` =
+    the max relative log-odds over the column's occupied voxels, ``colarg`` its layer; the flag
+    is cleared) and return the first (row-major) column of the highest ``colmax``:
+    (best, y, x), best = -inf while no voxel is occupied."""
     nz = occ.shape[0]
-    for k in range(ys.shape[0]):
-        y, x = ys[k], xs[k]
-        best = -np.inf
-        arg = -1
-        for z in range(nz):
-            if occ[z, y, x] > thr_occ and dprob[z, y, x] > best:
-                best = dprob[z, y, x]
-                arg = z
-        colmax[y, x] = best
-        colarg[y, x] = arg
+    best = -np.inf
+    by, bx = y0, x0
+    for y in range(y0, y1):
+        for x in range(x0, x1):
+            if dirty[y, x]:
+                b = -np.inf
+                arg = -1
+                for z in range(nz):
+                    if occ[z, y, x] > thr_occ and dprob[z, y, x] > b:
+                        b = dprob[z, y, x]
+                        arg = z
+                colmax[y, x] = b
+                colarg[y, x] = arg
+                dirty[y, x] = False
+            v = colmax[y, x]
+            if v > best:
+                best = v
+                by, bx = y, x
+    return best, by, bx
 
 
 @njit(cache=True, nogil=True)

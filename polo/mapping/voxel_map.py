@@ -417,26 +417,22 @@ class Voxel3DMapper:
         sl = self._bbox_slices()
         if sl is None:
             return 0.0, np.full(3, np.nan)
-        dsub = self._dirty[sl]
-        ys, xs = np.nonzero(dsub)
-        if ys.shape[0]:
-            K.column_max(
-                self.log_odds_occ,
-                self._dprob,
-                self.thr_occ,
-                ys + sl[0].start,
-                xs + sl[1].start,
-                self._colmax,
-                self._colarg,
-            )
-            dsub[...] = False
-        cm = self._colmax[sl]
-        flat = int(np.argmax(cm))
-        best = float(cm.reshape(-1)[flat])
+        # one pass: refresh the columns changed since the last call, then the argmax
+        best, iy, ix = K.goal_argmax(
+            self.log_odds_occ,
+            self._dprob,
+            self.thr_occ,
+            self._dirty,
+            self._colmax,
+            self._colarg,
+            sl[0].start,
+            sl[0].stop,
+            sl[1].start,
+            sl[1].stop,
+        )
+        best = float(best)
         if not np.isfinite(best):
             return 0.0, np.full(3, np.nan)
-        iy, ix = np.unravel_index(flat, cm.shape)
-        iy, ix = iy + sl[0].start, ix + sl[1].start
         iz = int(self._colarg[iy, ix])
         p = 1.0 / (1.0 + math.exp(-(best + self.l0)))
         return p, spec.voxel_centres(iz, iy, ix)

@@ -4,7 +4,7 @@ Probability. Same API as :class:`polo.scoring.polo.PoloScorer`."""
 from __future__ import annotations
 
 import numpy as np
-from scipy.ndimage import maximum_filter
+from scipy.ndimage import maximum_filter1d
 
 from polo.errors import check_range
 from polo.scoring.polo import PoloScorer, check_candidates, combine_sums
@@ -81,13 +81,36 @@ class MaxProbScorer:
         self.reach = float(reach)
         self.num_candidates = num_candidates
 
-    def reach_max(self, grid: ScoringGrid) -> np.ndarray:
-        """[Y, X]: max p over the voxels within ``reach`` of each cell."""
-        col = np.asarray(grid.prob, np.float32).max(axis=0)
-        r = int(np.floor(self.reach / grid.grid.resolution + 1e-9))
+    def disk(self, resolution: float) -> np.ndarray:
+        """bool [2r+1, 2r+1]: the cell offsets within ``reach`` (centre to centre)."""
+        r = int(np.floor(self.reach / resolution + 1e-9))
         yy, xx = np.mgrid[-r : r + 1, -r : r + 1]
-        disk = (yy * yy + xx * xx) * grid.grid.resolution**2 <= self.reach**2 + 1e-12
-        return maximum_filter(col, footprint=disk, mode="constant", cval=0.0)
+        return (yy * yy + xx * xx) * resolution**2 <= self.reach**2 + 1e-12
+
+    def reach_max(self, grid: ScoringGrid) -> np.ndarray:
+        """[Y, X]: max p over the voxels within ``reach`` of each cell (0 beyond the grid).
+
+        The disk is taken row by row: each row of it is a run of cells, so the max over the
+        disk is the max, over its rows, of a 1D running max (one per distinct run length) moved
+        to that row's offset -- the same maxima as ``maximum_filter`` with the disk footprint,
+        in O(rows) passes instead of O(disk area)."""
+        col = np.asarray(grid.prob, np.float32).max(axis=0)
+        disk = self.disk(grid.grid.resolution)
+        r = disk.shape[0] // 2
+        ny, nx = col.shape
+        out = np.zeros_like(col)  # p >= 0, so 0 is also the value beyond the grid
+        runs: dict[int, np.ndarray] = {}
+        for dy in range(-r, r + 1):
+            w = int(disk[dy + r].sum()) // 2  # the row covers dx in [-w, w]
+            if w not in runs:
+                runs[w] = maximum_filter1d(col, size=2 * w + 1, axis=1, mode="constant", cval=0.0)
+            run = runs[w]
+            # out[y] = max(out[y], run[y + dy]) where y + dy is inside the grid
+            if dy >= 0:
+                np.maximum(out[: ny - dy], run[dy:], out=out[: ny - dy])
+            else:
+                np.maximum(out[-dy:], run[: ny + dy], out=out[-dy:])
+        return out
 
     def sums(self, grid: ScoringGrid, candidates: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         c = check_candidates(grid, candidates)
