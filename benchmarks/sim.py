@@ -20,6 +20,7 @@ import numpy as np  # noqa: E402
 from polo.errors import PoloError  # noqa: E402
 from polo.sim.house import generate_house  # noqa: E402
 from polo.sim.mujoco_sim import MujocoHouseSim, compile_house  # noqa: E402
+from polo.testing import make_sim  # noqa: E402
 from polo.types import Action, Kind  # noqa: E402
 
 
@@ -60,7 +61,7 @@ def main() -> None:
 
     # test split statistics
     t0 = time.perf_counter()
-    sim = MujocoHouseSim(backend="raycast", raycast_threads=1)
+    sim = make_sim(backend="raycast", raycast_threads=1)
     eps = sim.episodes("test")
     out["test_split_s"] = time.perf_counter() - t0
     houses = [sim.house_for_seed(s) for s in sorted({e.house_seed for e in eps})]
@@ -103,7 +104,7 @@ def main() -> None:
         ("raycast_2threads", dict(backend="raycast", raycast_threads=2)),
     ):
         try:
-            s = MujocoHouseSim(**kw)
+            s = make_sim(**kw)
             n = args.steps if name == "egl" else max(50, args.steps // 4)
             out[f"steps_per_s_{name}"] = steps_per_second(s, ep, n)
             s.close()
@@ -114,10 +115,10 @@ def main() -> None:
 
     # uniformly random agent (STOP is one of the four actions)
     try:
-        rs = MujocoHouseSim(backend="egl")
+        rs = make_sim(backend="egl")
         rs.reset(eps[0])
     except PoloError:
-        rs = MujocoHouseSim(backend="raycast")
+        rs = make_sim(backend="raycast")
     rng = np.random.default_rng(1)
     succ, lengths = 0, []
     for e in eps[: args.random_episodes]:

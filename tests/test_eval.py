@@ -76,10 +76,9 @@ def test_house_runner_writes_png_and_mjcf(tmp_path):
 @pytest.mark.parametrize("split", ["val", "test"])
 def test_shards_partition_the_split(split):
     os.environ.setdefault("MUJOCO_GL", "egl")
-    from polo.sim.mujoco_sim import MujocoHouseSim
-    from polo.types import CameraSpec
+    from polo.testing import make_sim
 
-    sim = MujocoHouseSim(camera=CameraSpec())
+    sim = make_sim()
     eps = sim.episodes(split, 12)
     shards = [[e for i, e in enumerate(eps) if i % 3 == s] for s in range(3)]
     ids = sorted(e.episode_id for sh in shards for e in sh)

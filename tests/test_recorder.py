@@ -11,7 +11,7 @@ import pytest
 import rerun.chunk as rrc
 from hydra.utils import instantiate
 
-from polo.testing import compose_config
+from polo.testing import compose_config, make_sim
 from polo.types import Action, Detection, Observation, Percept
 from polo.viz import paths
 from polo.viz.rerun_recorder import RerunRecorder
@@ -155,7 +155,7 @@ def test_recorder_none_and_rerun_from_config(tmp_path):
 
 def test_real_sim_episode_is_recorded(tmp_path):
     """End to end with the real simulator, mapper and episode loop (skips until they exist)."""
-    sim_mod = pytest.importorskip("polo.sim.mujoco_sim")
+    pytest.importorskip("polo.sim.mujoco_sim")
     pytest.importorskip("polo.metrics.coverage")
     voxel_map = pytest.importorskip("polo.mapping.voxel_map")
     from polo.agents.random_agent import RandomAgent
@@ -172,7 +172,7 @@ def test_real_sim_episode_is_recorded(tmp_path):
     class MappingRandomAgent(RandomAgent):
         uses_maps = True
 
-    sim = sim_mod.MujocoHouseSim(backend="raycast", render_rgb=False)
+    sim = make_sim(backend="raycast", render_rgb=False)
     episode = sim.episodes("val", 1)[0]
     rec = RerunRecorder(output_dir=str(tmp_path), voxels_every=5, strict=True)
     res = run_episode(sim=sim, detector=NoDetector(), mapper=voxel_map.Voxel3DMapper(),

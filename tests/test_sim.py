@@ -23,6 +23,7 @@ from polo.sim.mujoco_sim import (
     house_grid,
     navigability,
 )
+from polo.testing import make_sim
 from polo.types import Action, CameraSpec, EpisodeSpec, Kind, Pose, Room
 
 SEEDS = list(range(30))
@@ -30,7 +31,7 @@ SEEDS = list(range(30))
 
 def _gl_available() -> bool:
     try:
-        sim = MujocoHouseSim(backend="egl")
+        sim = make_sim(backend="egl")
         sim.reset(_box_room_episode(sim))
         return True
     except PoloError:
@@ -70,7 +71,7 @@ def gl_ok() -> bool:
 
 @pytest.fixture(scope="module")
 def test_sim() -> MujocoHouseSim:
-    return MujocoHouseSim(backend="raycast", raycast_threads=1)
+    return make_sim(backend="raycast", raycast_threads=1)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -186,7 +187,7 @@ def test_depth_analytic_box_room(backend: str, gl_ok: bool) -> None:
     if backend == "egl" and not gl_ok:
         pytest.skip("no OpenGL (set MUJOCO_GL=egl)")
     cam = CameraSpec(width=40, height=30, hfov_deg=60, tilt_deg=0.0, mount_height=0.5)
-    sim = MujocoHouseSim(backend=backend, camera=cam, raycast_threads=2)
+    sim = make_sim(backend=backend, camera=cam, raycast_threads=2)
     house, box = _box_room()
     obs = sim.reset(_box_room_episode(sim))
     ids, depth = obs.instance_ids, obs.depth
@@ -203,7 +204,7 @@ def test_depth_analytic_box_room(backend: str, gl_ok: bool) -> None:
     assert ids[cam.height // 2, cam.width // 2] == box
     # tilted camera: floor depth equals the analytic ray/plane intersection
     cam2 = CameraSpec(width=40, height=30, hfov_deg=60, tilt_deg=-40.0, mount_height=1.0)
-    sim2 = MujocoHouseSim(backend=backend, camera=cam2)
+    sim2 = make_sim(backend=backend, camera=cam2)
     pose = Pose(1.0, 1.0, math.radians(100))
     obs2 = sim2.reset(_box_room_episode(sim2, pose))
     origin, rays = pixel_rays_world(pose, cam2)
@@ -218,7 +219,7 @@ def test_depth_analytic_box_room(backend: str, gl_ok: bool) -> None:
 
 def test_depth_range_limit() -> None:
     cam = CameraSpec(width=20, height=16, tilt_deg=0.0, max_depth=2.0)
-    sim = MujocoHouseSim(backend="raycast", camera=cam)
+    sim = make_sim(backend="raycast", camera=cam)
     obs = sim.reset(_box_room_episode(sim, Pose(0.5, 0.6, 0.0)))
     assert np.isinf(obs.depth).any() and np.isfinite(obs.depth).any()
     assert (obs.instance_ids[np.isinf(obs.depth)] == -1).all()
@@ -243,7 +244,7 @@ def test_instance_ids_match_geometry(test_sim: MujocoHouseSim) -> None:
 def test_backends_agree(gl_ok: bool) -> None:
     if not gl_ok:
         pytest.skip("no OpenGL (set MUJOCO_GL=egl)")
-    sim = MujocoHouseSim(backend="egl")
+    sim = make_sim(backend="egl")
     eps = sim.episodes("test", count=3)
     for ep in eps:
         obs = sim.reset(ep)
@@ -260,7 +261,7 @@ def test_backends_agree(gl_ok: bool) -> None:
 def test_rgb_render(gl_ok: bool) -> None:
     if not gl_ok:
         pytest.skip("no OpenGL (set MUJOCO_GL=egl)")
-    sim = MujocoHouseSim(backend="raycast", render_rgb=True)
+    sim = make_sim(backend="raycast", render_rgb=True)
     obs = sim.reset(sim.episodes("test", count=1)[0])
     assert obs.rgb is not None and obs.rgb.shape == (160, 120, 3) and obs.rgb.dtype == np.uint8
     assert obs.rgb.std() > 5
@@ -271,7 +272,7 @@ def test_rgb_render(gl_ok: bool) -> None:
 
 
 def test_collision_stops_at_contact() -> None:
-    sim = MujocoHouseSim(backend="raycast", camera=CameraSpec(width=8, height=6))
+    sim = make_sim(backend="raycast", camera=CameraSpec(width=8, height=6))
     sim.reset(_box_room_episode(sim, Pose(1.0, 2.0, 0.0)))
     obs = sim.step(Action.MOVE_FORWARD)
     assert not obs.collided and obs.pose.x == pytest.approx(1.25)
@@ -293,7 +294,7 @@ def test_collision_stops_at_contact() -> None:
 
 
 def test_motion_matches_navigability() -> None:
-    test_sim = MujocoHouseSim(backend="raycast", camera=CameraSpec(width=8, height=6))
+    test_sim = make_sim(backend="raycast", camera=CameraSpec(width=8, height=6))
     ep = test_sim.episodes("test", count=1)[0]
     test_sim.reset(ep)
     truth = test_sim.truth
@@ -351,8 +352,8 @@ def test_episodes_solvable(test_sim: MujocoHouseSim) -> None:
 
 
 def test_splits_disjoint_and_deterministic() -> None:
-    a = MujocoHouseSim(backend="raycast")
-    b = MujocoHouseSim(backend="raycast")
+    a = make_sim(backend="raycast")
+    b = make_sim(backend="raycast")
     test = a.episodes("test", count=12)
     assert test == b.episodes("test", count=12)
     assert a.episodes("test", count=5) == test[:5]
@@ -370,12 +371,12 @@ def test_splits_disjoint_and_deterministic() -> None:
 
 
 def test_goal_categories_filter() -> None:
-    sim = MujocoHouseSim(backend="raycast", goal_categories=["book", "cup"])
+    sim = make_sim(backend="raycast", goal_categories=["book", "cup"])
     assert {e.goal_category for e in sim.episodes("test", count=12)} <= {"book", "cup"}
 
 
 def test_unsolvable_house_raises() -> None:
-    sim = MujocoHouseSim(backend="raycast")
+    sim = make_sim(backend="raycast")
     house, _ = _box_room(seed=4242)  # no small objects at all
     sim.register_house(house)
     with pytest.raises(PoloError, match="sim.seed=4242"):
@@ -407,12 +408,12 @@ def test_unsolvable_house_raises() -> None:
 )
 def test_validation_names_key(kwargs: dict, key: str) -> None:
     with pytest.raises(ConfigError) as err:
-        MujocoHouseSim(**kwargs)
+        make_sim(**kwargs)
     assert key in str(err.value) and "\n" not in str(err.value)
 
 
 def test_all_goal_categories_known() -> None:
-    sim = MujocoHouseSim(backend="raycast", goal_categories=list(OBJECT_CATEGORIES))
+    sim = make_sim(backend="raycast", goal_categories=list(OBJECT_CATEGORIES))
     assert sim.goal_categories == OBJECT_CATEGORIES
 
 

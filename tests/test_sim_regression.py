@@ -8,7 +8,7 @@ import hashlib
 
 import pytest
 
-from polo.testing import compose_config
+from polo.testing import make_sim
 from polo.types import Action, Pose
 
 
@@ -17,11 +17,8 @@ def _sha(text: str) -> str:
 
 
 @pytest.fixture(scope="module")
-def sim(tmp_path_factory):
-    from hydra.utils import instantiate
-
-    overrides = ["sim.backend=raycast", "sim.camera.width=8", "sim.camera.height=6"]
-    return instantiate(compose_config(overrides, tmp_path_factory.mktemp("run")).sim)
+def sim():
+    return make_sim(["sim.backend=raycast", "sim.camera.width=8", "sim.camera.height=6"])
 
 
 def test_house_is_pinned(sim) -> None:
