@@ -7,6 +7,7 @@ Usage: ``python benchmarks/sim.py [--random-episodes N]``. Last line: one JSON o
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import sys
@@ -41,11 +42,13 @@ def main() -> None:
     args = ap.parse_args()
     out: dict = {"cores": os.cpu_count()}
 
-    # house generation + compile, 10 rooms
+    # house generation + compile, 10 rooms (the other parameters as conf/sim/mujoco_house.yaml)
+    sim = make_sim(backend="raycast", raycast_threads=1)
+    params = dataclasses.replace(sim.house_params, min_rooms=10, max_rooms=10)
     times_gen, times_all = [], []
     for s in range(5):
         t0 = time.perf_counter()
-        h = generate_house(1000 + s, min_rooms=10, max_rooms=10)
+        h = generate_house(1000 + s, params)
         t1 = time.perf_counter()
         compile_house(h)
         t2 = time.perf_counter()
@@ -61,7 +64,6 @@ def main() -> None:
 
     # test split statistics
     t0 = time.perf_counter()
-    sim = make_sim(backend="raycast", raycast_threads=1)
     eps = sim.episodes("test")
     out["test_split_s"] = time.perf_counter() - t0
     houses = [sim.house_for_seed(s) for s in sorted({e.house_seed for e in eps})]

@@ -73,7 +73,7 @@ def test_downsample_keeps_small_detections_and_normalises_depth():
 
 
 def test_goal_categories_match_the_simulator():
-    from polo.sim.house import OBJECT_CATEGORIES
+    from polo.sim.catalogue import OBJECT_CATEGORIES
 
     assert tuple(OBJECT_CATEGORIES) == DEFAULT_GOAL_CATEGORIES
 

@@ -9,15 +9,13 @@ import pytest
 
 from polo.errors import ConfigError, PoloError
 from polo.geometry import depth_to_points, pixel_rays_world
-from polo.sim.house import (
-    OBJECT_CATEGORIES,
-    WALL_GAP,
-    HouseBuilder,
-    box_geom,
-    generate_house,
-)
+from polo.sim.catalogue import OBJECT_CATEGORIES
+from polo.sim.furniture import WALL_GAP
+from polo.sim.house import HouseParams, generate_house
+from polo.sim.mjcf import HouseBuilder, box_geom
 from polo.sim.mujoco_sim import (
     MujocoHouseSim,
+    compile_house,
     disc_is_free,
     floor_mask,
     house_grid,
@@ -42,7 +40,7 @@ def _gl_available() -> bool:
 # A hand-made scene: one 4 m x 4 m room, a 0.4 m box at x in [2, 2.4], y in [1.8, 2.2].
 
 
-def _box_room(seed: int = 999) -> tuple:
+def _box_room(robot_height: float, seed: int = 999) -> tuple:
     b = HouseBuilder()
     rooms = [Room(0, "office", 0.0, 0.0, 4.0, 4.0)]
     b.add("floor", Kind.FLOOR, 0, [box_geom(0, 0, -0.02, 4, 4, 0)])
@@ -55,11 +53,11 @@ def _box_room(seed: int = 999) -> tuple:
     ):
         b.add("wall", Kind.WALL, -1, [box_geom(x0, y0, 0, x1, y1, 2.5)])
     box = b.add("cabinet", Kind.RECEPTACLE, 0, [box_geom(2.0, 1.8, 0.0, 2.4, 2.2, 0.8)])
-    return b.finish(seed, rooms, [], (0.0, 0.0, 4.0, 4.0)), box
+    return b.finish(seed, rooms, [], (0.0, 0.0, 4.0, 4.0), robot_height), box
 
 
 def _box_room_episode(sim: MujocoHouseSim, pose: Pose = Pose(1.0, 2.0, 0.0)) -> EpisodeSpec:
-    house, _ = _box_room()
+    house, _ = _box_room(sim.house_params.robot_height)
     sim.register_house(house)
     return EpisodeSpec("hand", "custom", house.seed, "cup", "cabinet", pose, (), 0.0)
 
@@ -74,13 +72,19 @@ def test_sim() -> MujocoHouseSim:
     return make_sim(backend="raycast", raycast_threads=1)
 
 
+@pytest.fixture(scope="module")
+def params() -> HouseParams:
+    """The house parameters of the composed config."""
+    return make_sim().house_params
+
+
 # ---------------------------------------------------------------------------------------------
 # Houses
 
 
 @pytest.mark.parametrize("seed", SEEDS)
-def test_house_valid(seed: int) -> None:
-    house = generate_house(seed)
+def test_house_valid(seed: int, params: HouseParams) -> None:
+    house = generate_house(seed, params)
     assert 5 <= len(house.rooms) <= 10
     xmin, ymin, xmax, ymax = house.bounds
     assert xmax - xmin <= 20.0 and ymax - ymin <= 20.0
@@ -139,10 +143,10 @@ def test_house_valid(seed: int) -> None:
 
 
 @pytest.mark.parametrize("seed", SEEDS[:10])
-def test_rooms_navigably_connected(seed: int) -> None:
+def test_rooms_navigably_connected(seed: int, params: HouseParams) -> None:
     from scipy import ndimage
 
-    house = generate_house(seed)
+    house = generate_house(seed, params)
     grid = house_grid(house, 0.05)
     nav = navigability(house.obstacles, grid, 0.17, floor_mask(house, grid))
     labels, n = ndimage.label(nav, structure=np.ones((3, 3)))
@@ -155,19 +159,18 @@ def test_rooms_navigably_connected(seed: int) -> None:
         assert (sub == main).sum() >= 0.9 * (sub > 0).sum(), r.room_type
 
 
-def test_same_seed_same_house() -> None:
-    a, b = generate_house(123), generate_house(123)
+def test_same_seed_same_house(params: HouseParams) -> None:
+    a, b = generate_house(123, params), generate_house(123, params)
     assert a.mjcf == b.mjcf and a.instances == b.instances
-    assert generate_house(124).mjcf != a.mjcf
+    assert generate_house(124, params).mjcf != a.mjcf
 
 
-def test_generation_fast_enough() -> None:
+def test_generation_fast_enough(params: HouseParams) -> None:
+    import dataclasses
     import time
 
-    from polo.sim.mujoco_sim import compile_house
-
     t = time.perf_counter()
-    compile_house(generate_house(6, min_rooms=10))
+    compile_house(generate_house(6, dataclasses.replace(params, min_rooms=10)))
     assert time.perf_counter() - t < 5.0  # generous; the benchmark reports the real figure
 
 
@@ -188,7 +191,7 @@ def test_depth_analytic_box_room(backend: str, gl_ok: bool) -> None:
         pytest.skip("no OpenGL (set MUJOCO_GL=egl)")
     cam = CameraSpec(width=40, height=30, hfov_deg=60, tilt_deg=0.0, mount_height=0.5)
     sim = make_sim(backend=backend, camera=cam, raycast_threads=2)
-    house, box = _box_room()
+    house, box = _box_room(sim.house_params.robot_height)
     obs = sim.reset(_box_room_episode(sim))
     ids, depth = obs.instance_ids, obs.depth
     wall_e = [
@@ -377,7 +380,7 @@ def test_goal_categories_filter() -> None:
 
 def test_unsolvable_house_raises() -> None:
     sim = make_sim(backend="raycast")
-    house, _ = _box_room(seed=4242)  # no small objects at all
+    house, _ = _box_room(sim.house_params.robot_height, seed=4242)  # no small objects at all
     sim.register_house(house)
     with pytest.raises(PoloError, match="sim.seed=4242"):
         sim.house_episodes(4242)
@@ -401,6 +404,10 @@ def test_unsolvable_house_raises() -> None:
         (dict(min_rooms=2), "sim.min_rooms"),
         (dict(max_rooms=12), "sim.max_rooms"),
         (dict(door_width=[1.2, 0.9]), "sim.door_width"),
+        (dict(room_area=[14.0]), "sim.room_area"),
+        (dict(min_receptacles=1.5), "sim.min_receptacles"),
+        (dict(start_clearance=0.1), "sim.start_clearance"),
+        (dict(house_cache_size=0), "sim.house_cache_size"),
         (dict(seed=-3), "sim.seed"),
         (dict(camera=dict(width=0)), "sim.camera.width"),
         (dict(camera=dict(widht=10)), "sim.camera"),

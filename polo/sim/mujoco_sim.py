@@ -44,12 +44,8 @@ import numpy as np  # noqa: E402
 
 from polo.errors import ConfigError, PoloError, check_choice, check_range  # noqa: E402
 from polo.geometry import camera_rotation, pixel_rays_camera  # noqa: E402
-from polo.sim.house import (  # noqa: E402
-    OBJECT_CATEGORIES,
-    WALL_THICKNESS,
-    check_house_params,
-    generate_house,
-)
+from polo.sim.catalogue import OBJECT_CATEGORIES  # noqa: E402
+from polo.sim.house import HouseParams, generate_house  # noqa: E402
 from polo.types import (  # noqa: E402
     Action,
     CameraSpec,
@@ -562,7 +558,6 @@ class MujocoHouseSim:
         if int(seed) != seed:
             raise ConfigError("sim.seed", f"expected an integer, got {seed!r}")
         check_range("sim.robot_radius", robot_radius, 0.0, 1.0, lo_open=True)
-        check_range("sim.robot_height", robot_height, 0.1, 3.0, lo_open=True)
         check_range("sim.forward_step", forward_step, 0.0, 2.0, lo_open=True)
         check_range("sim.turn_deg", turn_deg, 0.0, 180.0, lo_open=True)
         check_range("sim.max_steps", max_steps, 1)
@@ -583,24 +578,22 @@ class MujocoHouseSim:
                 raise ConfigError("sim.goal_categories", "empty list; use null for all")
             for c in goal_categories:
                 check_choice("sim.goal_categories", c, OBJECT_CATEGORIES)
-        self.house_params = dict(
-            min_rooms=int(min_rooms),
-            max_rooms=int(max_rooms),
-            room_area=tuple(float(v) for v in room_area),
-            max_size=float(max_size),
-            min_room_dim=float(min_room_dim),
-            door_width=tuple(float(v) for v in door_width),
-            extra_door_prob=float(extra_door_prob),
-            clutter=bool(clutter),
-            max_objects_per_receptacle=int(max_objects_per_receptacle),
-            min_receptacles=int(min_receptacles),
-            robot_height=float(robot_height),
+        self.house_params = HouseParams(
+            min_rooms=min_rooms,
+            max_rooms=max_rooms,
+            room_area=room_area,
+            max_size=max_size,
+            min_room_dim=min_room_dim,
+            door_width=door_width,
+            extra_door_prob=extra_door_prob,
+            clutter=clutter,
+            max_objects_per_receptacle=max_objects_per_receptacle,
+            min_receptacles=min_receptacles,
+            robot_height=robot_height,
         )
-        check_house_params(**self.house_params)
         self.seed = int(seed)
         self.camera = camera
         self.robot_radius = float(robot_radius)
-        self.robot_height = float(robot_height)
         self.forward_step = float(forward_step)
         self.turn_deg = float(turn_deg)
         self.turn = math.radians(float(turn_deg))  # radians
@@ -641,7 +634,7 @@ class MujocoHouseSim:
         if st is not None:
             self._cache.move_to_end(house_seed)
             return st
-        house = self._custom.get(house_seed) or generate_house(house_seed, **self.house_params)
+        house = self._custom.get(house_seed) or generate_house(house_seed, self.house_params)
         compiled = compile_house(house)
         compiled.model.cam_fovy[0] = self.camera.vfov_deg
         grid = house_grid(house, self.nav_resolution)
@@ -1037,5 +1030,4 @@ __all__ = [
     "sweep_disc",
     "disc_is_free",
     "line_of_sight",
-    "WALL_THICKNESS",
 ]
