@@ -20,7 +20,8 @@ import numpy as np  # noqa: E402
 
 from polo.errors import PoloError  # noqa: E402
 from polo.sim.house import generate_house  # noqa: E402
-from polo.sim.mujoco_sim import MujocoHouseSim, compile_house  # noqa: E402
+from polo.sim.mujoco_sim import MujocoHouseSim  # noqa: E402
+from polo.sim.world import compile_house  # noqa: E402
 from polo.testing import make_sim  # noqa: E402
 from polo.types import Action, Kind  # noqa: E402
 

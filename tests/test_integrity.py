@@ -319,11 +319,11 @@ def test_every_val_and_test_start_has_clearance_and_room(tmp_path):
     assert len(eps) == 300
     for ep in eps:
         clearance = sim.start_clearance_of(ep)
-        assert clearance >= sim.start_clearance - 1e-9, (ep.episode_id, clearance)
+        assert clearance >= sim.dataset.start_clearance - 1e-9, (ep.episode_id, clearance)
         st = sim.load_house(ep.house_seed)
         iy, ix = st.grid.world_to_cell(ep.start.x, ep.start.y)
         assert sim.start_cells(ep.house_seed)[int(iy), int(ix)], ep.episode_id
     # the episode that used to start 0.19 m from a wall
     [e] = [ep for ep in eps if ep.episode_id == "test_h10008_e000"]
     assert sim.start_clearance_of(e) >= 0.25
-    assert np.isfinite(e.shortest_path) and e.shortest_path >= sim.min_start_distance
+    assert np.isfinite(e.shortest_path) and e.shortest_path >= sim.dataset.min_start_distance

@@ -13,14 +13,9 @@ from polo.sim.catalogue import OBJECT_CATEGORIES
 from polo.sim.furniture import WALL_GAP
 from polo.sim.house import HouseParams, generate_house
 from polo.sim.mjcf import HouseBuilder, box_geom
-from polo.sim.mujoco_sim import (
-    MujocoHouseSim,
-    compile_house,
-    disc_is_free,
-    floor_mask,
-    house_grid,
-    navigability,
-)
+from polo.sim.mujoco_sim import MujocoHouseSim
+from polo.sim.truth import floor_mask, house_grid, navigability
+from polo.sim.world import compile_house, disc_is_free
 from polo.testing import make_sim
 from polo.types import Action, CameraSpec, EpisodeSpec, Kind, Pose, Room
 
@@ -419,9 +414,29 @@ def test_validation_names_key(kwargs: dict, key: str) -> None:
     assert key in str(err.value) and "\n" not in str(err.value)
 
 
+def test_the_yaml_is_the_one_source_of_sim_values() -> None:
+    """Each key of conf/sim/mujoco_house.yaml is a required keyword of the simulator, and the house
+    parameters restate none of them as defaults."""
+    import dataclasses
+    import inspect
+
+    from omegaconf import OmegaConf
+
+    from polo.testing import CONF_DIR
+
+    keys = set(OmegaConf.load(CONF_DIR / "sim" / "mujoco_house.yaml")) - {"_target_"}
+    args = inspect.signature(MujocoHouseSim).parameters
+    assert set(args) == keys
+    assert all(a.kind is a.KEYWORD_ONLY and a.default is a.empty for a in args.values())
+    fields = dataclasses.fields(HouseParams)
+    assert {f.name for f in fields} <= keys
+    missing = dataclasses.MISSING
+    assert all(f.default is missing and f.default_factory is missing for f in fields)
+
+
 def test_all_goal_categories_known() -> None:
     sim = make_sim(backend="raycast", goal_categories=list(OBJECT_CATEGORIES))
-    assert sim.goal_categories == OBJECT_CATEGORIES
+    assert sim.dataset.goal_categories == OBJECT_CATEGORIES
 
 
 def test_hydra_config_and_house_runner(tmp_path) -> None:

@@ -1,4 +1,4 @@
-# Procedural multi-room houses in MuJoCo; see polo/sim/mujoco_sim.py.
+# Procedural multi-room houses in MuJoCo; see polo/sim/ (its __init__ lists a module per concern).
 _target_: polo.sim.mujoco_sim.MujocoHouseSim
 seed: 7                      # house seed for runner=house (episodes use their own split seeds)
 camera:                      # robot depth camera (OVMM field of view, smaller image)
