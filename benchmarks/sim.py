@@ -7,6 +7,7 @@ Usage: ``python benchmarks/sim.py [--random-episodes N]``. Last line: one JSON o
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import sys
@@ -19,7 +20,9 @@ import numpy as np  # noqa: E402
 
 from polo.errors import PoloError  # noqa: E402
 from polo.sim.house import generate_house  # noqa: E402
-from polo.sim.mujoco_sim import MujocoHouseSim, compile_house  # noqa: E402
+from polo.sim.mujoco_sim import MujocoHouseSim  # noqa: E402
+from polo.sim.world import compile_house  # noqa: E402
+from polo.testing import make_sim  # noqa: E402
 from polo.types import Action, Kind  # noqa: E402
 
 
@@ -40,11 +43,13 @@ def main() -> None:
     args = ap.parse_args()
     out: dict = {"cores": os.cpu_count()}
 
-    # house generation + compile, 10 rooms
+    # house generation + compile, 10 rooms (the other parameters as conf/sim/mujoco_house.yaml)
+    sim = make_sim(backend="raycast", raycast_threads=1)
+    params = dataclasses.replace(sim.house_params, min_rooms=10, max_rooms=10)
     times_gen, times_all = [], []
     for s in range(5):
         t0 = time.perf_counter()
-        h = generate_house(1000 + s, min_rooms=10, max_rooms=10)
+        h = generate_house(1000 + s, params)
         t1 = time.perf_counter()
         compile_house(h)
         t2 = time.perf_counter()
@@ -60,7 +65,6 @@ def main() -> None:
 
     # test split statistics
     t0 = time.perf_counter()
-    sim = MujocoHouseSim(backend="raycast", raycast_threads=1)
     eps = sim.episodes("test")
     out["test_split_s"] = time.perf_counter() - t0
     houses = [sim.house_for_seed(s) for s in sorted({e.house_seed for e in eps})]
@@ -103,7 +107,7 @@ def main() -> None:
         ("raycast_2threads", dict(backend="raycast", raycast_threads=2)),
     ):
         try:
-            s = MujocoHouseSim(**kw)
+            s = make_sim(**kw)
             n = args.steps if name == "egl" else max(50, args.steps // 4)
             out[f"steps_per_s_{name}"] = steps_per_second(s, ep, n)
             s.close()
@@ -114,10 +118,10 @@ def main() -> None:
 
     # uniformly random agent (STOP is one of the four actions)
     try:
-        rs = MujocoHouseSim(backend="egl")
+        rs = make_sim(backend="egl")
         rs.reset(eps[0])
     except PoloError:
-        rs = MujocoHouseSim(backend="raycast")
+        rs = make_sim(backend="raycast")
     rng = np.random.default_rng(1)
     succ, lengths = 0, []
     for e in eps[: args.random_episodes]:

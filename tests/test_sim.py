@@ -9,20 +9,14 @@ import pytest
 
 from polo.errors import ConfigError, PoloError
 from polo.geometry import depth_to_points, pixel_rays_world
-from polo.sim.house import (
-    OBJECT_CATEGORIES,
-    WALL_GAP,
-    HouseBuilder,
-    box_geom,
-    generate_house,
-)
-from polo.sim.mujoco_sim import (
-    MujocoHouseSim,
-    disc_is_free,
-    floor_mask,
-    house_grid,
-    navigability,
-)
+from polo.sim.catalogue import OBJECT_CATEGORIES
+from polo.sim.furniture import WALL_GAP
+from polo.sim.house import HouseParams, generate_house
+from polo.sim.mjcf import HouseBuilder, box_geom
+from polo.sim.mujoco_sim import MujocoHouseSim
+from polo.sim.truth import floor_mask, house_grid, navigability
+from polo.sim.world import compile_house, disc_is_free
+from polo.testing import make_sim
 from polo.types import Action, CameraSpec, EpisodeSpec, Kind, Pose, Room
 
 SEEDS = list(range(30))
@@ -30,7 +24,7 @@ SEEDS = list(range(30))
 
 def _gl_available() -> bool:
     try:
-        sim = MujocoHouseSim(backend="egl")
+        sim = make_sim(backend="egl")
         sim.reset(_box_room_episode(sim))
         return True
     except PoloError:
@@ -41,7 +35,7 @@ def _gl_available() -> bool:
 # A hand-made scene: one 4 m x 4 m room, a 0.4 m box at x in [2, 2.4], y in [1.8, 2.2].
 
 
-def _box_room(seed: int = 999) -> tuple:
+def _box_room(robot_height: float, seed: int = 999) -> tuple:
     b = HouseBuilder()
     rooms = [Room(0, "office", 0.0, 0.0, 4.0, 4.0)]
     b.add("floor", Kind.FLOOR, 0, [box_geom(0, 0, -0.02, 4, 4, 0)])
@@ -54,11 +48,11 @@ def _box_room(seed: int = 999) -> tuple:
     ):
         b.add("wall", Kind.WALL, -1, [box_geom(x0, y0, 0, x1, y1, 2.5)])
     box = b.add("cabinet", Kind.RECEPTACLE, 0, [box_geom(2.0, 1.8, 0.0, 2.4, 2.2, 0.8)])
-    return b.finish(seed, rooms, [], (0.0, 0.0, 4.0, 4.0)), box
+    return b.finish(seed, rooms, [], (0.0, 0.0, 4.0, 4.0), robot_height), box
 
 
 def _box_room_episode(sim: MujocoHouseSim, pose: Pose = Pose(1.0, 2.0, 0.0)) -> EpisodeSpec:
-    house, _ = _box_room()
+    house, _ = _box_room(sim.house_params.robot_height)
     sim.register_house(house)
     return EpisodeSpec("hand", "custom", house.seed, "cup", "cabinet", pose, (), 0.0)
 
@@ -70,7 +64,13 @@ def gl_ok() -> bool:
 
 @pytest.fixture(scope="module")
 def test_sim() -> MujocoHouseSim:
-    return MujocoHouseSim(backend="raycast", raycast_threads=1)
+    return make_sim(backend="raycast", raycast_threads=1)
+
+
+@pytest.fixture(scope="module")
+def params() -> HouseParams:
+    """The house parameters of the composed config."""
+    return make_sim().house_params
 
 
 # ---------------------------------------------------------------------------------------------
@@ -78,8 +78,8 @@ def test_sim() -> MujocoHouseSim:
 
 
 @pytest.mark.parametrize("seed", SEEDS)
-def test_house_valid(seed: int) -> None:
-    house = generate_house(seed)
+def test_house_valid(seed: int, params: HouseParams) -> None:
+    house = generate_house(seed, params)
     assert 5 <= len(house.rooms) <= 10
     xmin, ymin, xmax, ymax = house.bounds
     assert xmax - xmin <= 20.0 and ymax - ymin <= 20.0
@@ -138,10 +138,10 @@ def test_house_valid(seed: int) -> None:
 
 
 @pytest.mark.parametrize("seed", SEEDS[:10])
-def test_rooms_navigably_connected(seed: int) -> None:
+def test_rooms_navigably_connected(seed: int, params: HouseParams) -> None:
     from scipy import ndimage
 
-    house = generate_house(seed)
+    house = generate_house(seed, params)
     grid = house_grid(house, 0.05)
     nav = navigability(house.obstacles, grid, 0.17, floor_mask(house, grid))
     labels, n = ndimage.label(nav, structure=np.ones((3, 3)))
@@ -154,19 +154,18 @@ def test_rooms_navigably_connected(seed: int) -> None:
         assert (sub == main).sum() >= 0.9 * (sub > 0).sum(), r.room_type
 
 
-def test_same_seed_same_house() -> None:
-    a, b = generate_house(123), generate_house(123)
+def test_same_seed_same_house(params: HouseParams) -> None:
+    a, b = generate_house(123, params), generate_house(123, params)
     assert a.mjcf == b.mjcf and a.instances == b.instances
-    assert generate_house(124).mjcf != a.mjcf
+    assert generate_house(124, params).mjcf != a.mjcf
 
 
-def test_generation_fast_enough() -> None:
+def test_generation_fast_enough(params: HouseParams) -> None:
+    import dataclasses
     import time
 
-    from polo.sim.mujoco_sim import compile_house
-
     t = time.perf_counter()
-    compile_house(generate_house(6, min_rooms=10))
+    compile_house(generate_house(6, dataclasses.replace(params, min_rooms=10)))
     assert time.perf_counter() - t < 5.0  # generous; the benchmark reports the real figure
 
 
@@ -186,8 +185,8 @@ def test_depth_analytic_box_room(backend: str, gl_ok: bool) -> None:
     if backend == "egl" and not gl_ok:
         pytest.skip("no OpenGL (set MUJOCO_GL=egl)")
     cam = CameraSpec(width=40, height=30, hfov_deg=60, tilt_deg=0.0, mount_height=0.5)
-    sim = MujocoHouseSim(backend=backend, camera=cam, raycast_threads=2)
-    house, box = _box_room()
+    sim = make_sim(backend=backend, camera=cam, raycast_threads=2)
+    house, box = _box_room(sim.house_params.robot_height)
     obs = sim.reset(_box_room_episode(sim))
     ids, depth = obs.instance_ids, obs.depth
     wall_e = [
@@ -203,7 +202,7 @@ def test_depth_analytic_box_room(backend: str, gl_ok: bool) -> None:
     assert ids[cam.height // 2, cam.width // 2] == box
     # tilted camera: floor depth equals the analytic ray/plane intersection
     cam2 = CameraSpec(width=40, height=30, hfov_deg=60, tilt_deg=-40.0, mount_height=1.0)
-    sim2 = MujocoHouseSim(backend=backend, camera=cam2)
+    sim2 = make_sim(backend=backend, camera=cam2)
     pose = Pose(1.0, 1.0, math.radians(100))
     obs2 = sim2.reset(_box_room_episode(sim2, pose))
     origin, rays = pixel_rays_world(pose, cam2)
@@ -218,7 +217,7 @@ def test_depth_analytic_box_room(backend: str, gl_ok: bool) -> None:
 
 def test_depth_range_limit() -> None:
     cam = CameraSpec(width=20, height=16, tilt_deg=0.0, max_depth=2.0)
-    sim = MujocoHouseSim(backend="raycast", camera=cam)
+    sim = make_sim(backend="raycast", camera=cam)
     obs = sim.reset(_box_room_episode(sim, Pose(0.5, 0.6, 0.0)))
     assert np.isinf(obs.depth).any() and np.isfinite(obs.depth).any()
     assert (obs.instance_ids[np.isinf(obs.depth)] == -1).all()
@@ -243,7 +242,7 @@ def test_instance_ids_match_geometry(test_sim: MujocoHouseSim) -> None:
 def test_backends_agree(gl_ok: bool) -> None:
     if not gl_ok:
         pytest.skip("no OpenGL (set MUJOCO_GL=egl)")
-    sim = MujocoHouseSim(backend="egl")
+    sim = make_sim(backend="egl")
     eps = sim.episodes("test", count=3)
     for ep in eps:
         obs = sim.reset(ep)
@@ -260,7 +259,7 @@ def test_backends_agree(gl_ok: bool) -> None:
 def test_rgb_render(gl_ok: bool) -> None:
     if not gl_ok:
         pytest.skip("no OpenGL (set MUJOCO_GL=egl)")
-    sim = MujocoHouseSim(backend="raycast", render_rgb=True)
+    sim = make_sim(backend="raycast", render_rgb=True)
     obs = sim.reset(sim.episodes("test", count=1)[0])
     assert obs.rgb is not None and obs.rgb.shape == (160, 120, 3) and obs.rgb.dtype == np.uint8
     assert obs.rgb.std() > 5
@@ -271,7 +270,7 @@ def test_rgb_render(gl_ok: bool) -> None:
 
 
 def test_collision_stops_at_contact() -> None:
-    sim = MujocoHouseSim(backend="raycast", camera=CameraSpec(width=8, height=6))
+    sim = make_sim(backend="raycast", camera=CameraSpec(width=8, height=6))
     sim.reset(_box_room_episode(sim, Pose(1.0, 2.0, 0.0)))
     obs = sim.step(Action.MOVE_FORWARD)
     assert not obs.collided and obs.pose.x == pytest.approx(1.25)
@@ -293,7 +292,7 @@ def test_collision_stops_at_contact() -> None:
 
 
 def test_motion_matches_navigability() -> None:
-    test_sim = MujocoHouseSim(backend="raycast", camera=CameraSpec(width=8, height=6))
+    test_sim = make_sim(backend="raycast", camera=CameraSpec(width=8, height=6))
     ep = test_sim.episodes("test", count=1)[0]
     test_sim.reset(ep)
     truth = test_sim.truth
@@ -351,8 +350,8 @@ def test_episodes_solvable(test_sim: MujocoHouseSim) -> None:
 
 
 def test_splits_disjoint_and_deterministic() -> None:
-    a = MujocoHouseSim(backend="raycast")
-    b = MujocoHouseSim(backend="raycast")
+    a = make_sim(backend="raycast")
+    b = make_sim(backend="raycast")
     test = a.episodes("test", count=12)
     assert test == b.episodes("test", count=12)
     assert a.episodes("test", count=5) == test[:5]
@@ -370,13 +369,13 @@ def test_splits_disjoint_and_deterministic() -> None:
 
 
 def test_goal_categories_filter() -> None:
-    sim = MujocoHouseSim(backend="raycast", goal_categories=["book", "cup"])
+    sim = make_sim(backend="raycast", goal_categories=["book", "cup"])
     assert {e.goal_category for e in sim.episodes("test", count=12)} <= {"book", "cup"}
 
 
 def test_unsolvable_house_raises() -> None:
-    sim = MujocoHouseSim(backend="raycast")
-    house, _ = _box_room(seed=4242)  # no small objects at all
+    sim = make_sim(backend="raycast")
+    house, _ = _box_room(sim.house_params.robot_height, seed=4242)  # no small objects at all
     sim.register_house(house)
     with pytest.raises(PoloError, match="sim.seed=4242"):
         sim.house_episodes(4242)
@@ -400,6 +399,10 @@ def test_unsolvable_house_raises() -> None:
         (dict(min_rooms=2), "sim.min_rooms"),
         (dict(max_rooms=12), "sim.max_rooms"),
         (dict(door_width=[1.2, 0.9]), "sim.door_width"),
+        (dict(room_area=[14.0]), "sim.room_area"),
+        (dict(min_receptacles=1.5), "sim.min_receptacles"),
+        (dict(start_clearance=0.1), "sim.start_clearance"),
+        (dict(house_cache_size=0), "sim.house_cache_size"),
         (dict(seed=-3), "sim.seed"),
         (dict(camera=dict(width=0)), "sim.camera.width"),
         (dict(camera=dict(widht=10)), "sim.camera"),
@@ -407,13 +410,33 @@ def test_unsolvable_house_raises() -> None:
 )
 def test_validation_names_key(kwargs: dict, key: str) -> None:
     with pytest.raises(ConfigError) as err:
-        MujocoHouseSim(**kwargs)
+        make_sim(**kwargs)
     assert key in str(err.value) and "\n" not in str(err.value)
 
 
+def test_the_yaml_is_the_one_source_of_sim_values() -> None:
+    """Each key of conf/sim/mujoco_house.yaml is a required keyword of the simulator, and the house
+    parameters restate none of them as defaults."""
+    import dataclasses
+    import inspect
+
+    from omegaconf import OmegaConf
+
+    from polo.testing import CONF_DIR
+
+    keys = set(OmegaConf.load(CONF_DIR / "sim" / "mujoco_house.yaml")) - {"_target_"}
+    args = inspect.signature(MujocoHouseSim).parameters
+    assert set(args) == keys
+    assert all(a.kind is a.KEYWORD_ONLY and a.default is a.empty for a in args.values())
+    fields = dataclasses.fields(HouseParams)
+    assert {f.name for f in fields} <= keys
+    missing = dataclasses.MISSING
+    assert all(f.default is missing and f.default_factory is missing for f in fields)
+
+
 def test_all_goal_categories_known() -> None:
-    sim = MujocoHouseSim(backend="raycast", goal_categories=list(OBJECT_CATEGORIES))
-    assert sim.goal_categories == OBJECT_CATEGORIES
+    sim = make_sim(backend="raycast", goal_categories=list(OBJECT_CATEGORIES))
+    assert sim.dataset.goal_categories == OBJECT_CATEGORIES
 
 
 def test_hydra_config_and_house_runner(tmp_path) -> None:
