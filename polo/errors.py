@@ -76,3 +76,18 @@ def check_int(key: str, value, lo: int | None = None, hi: int | None = None) -> 
         raise ConfigError(key, f"expected a whole number, got {value!r}")
     check_range(key, v, lo, hi)
     return int(v)
+
+
+def build_params(cls, values, key: str):
+    """``cls(**values)`` for a parameter dataclass ``cls`` (validated in its ``__post_init__``);
+    an unknown or missing field raises ConfigError naming ``<key>.<field>``."""
+    import dataclasses
+
+    names = [f.name for f in dataclasses.fields(cls)]
+    unknown = sorted(set(values) - set(names))
+    if unknown:
+        raise ConfigError(f"{key}.{unknown[0]}", f"unknown key; {cls.__name__} takes {names}")
+    missing = [n for n in names if n not in values]
+    if missing:
+        raise ConfigError(f"{key}.{missing[0]}", f"has no value ({cls.__name__} needs {names})")
+    return cls(**values)

@@ -1,10 +1,17 @@
-"""Compose the project's real Hydra config outside ``run.py`` (tests, benchmarks, notebooks)."""
+"""Compose the project's real Hydra config outside ``run.py`` (tests, benchmarks, notebooks).
+
+The YAML under ``conf/`` owns every value it sets, so code outside a Hydra run builds components
+from it as well: ``make("mapper")`` is the mapper of a plain run, ``make("agent.scorer",
+["agent=polo_r"], num_candidates=20)`` the POLo-R scorer with one value replaced.
+"""
 
 from __future__ import annotations
 
+import copy
+import functools
 from pathlib import Path
 
-from omegaconf import DictConfig, open_dict
+from omegaconf import DictConfig, OmegaConf, open_dict
 
 CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
 
@@ -26,3 +33,42 @@ def compose_config(overrides=(), output_dir: str | Path | None = None) -> DictCo
         cfg.hydra.runtime.output_dir = str(output_dir or "outputs/adhoc")
     HydraConfig.instance().set_config(cfg)
     return cfg
+
+
+@functools.cache
+def _resolved(node: str, overrides: tuple[str, ...]):
+    from hydra.core.hydra_config import HydraConfig
+
+    before = HydraConfig.instance().cfg  # leave the caller's Hydra runtime as it was
+    try:
+        cfg = compose_config(overrides)
+        if OmegaConf.select(cfg, node, default=None) is None:
+            raise KeyError(f"the config composed for {list(overrides)} has no node {node!r}")
+        return OmegaConf.to_container(OmegaConf.select(cfg, node), resolve=True)
+    finally:
+        HydraConfig.instance().cfg = before
+
+
+def config_node(node: str, overrides=()):
+    """The resolved node ``node`` (dotted path, e.g. ``"agent.scorer"``) of the config composed
+    for ``overrides``, as plain containers (a fresh copy; compositions are cached)."""
+    return copy.deepcopy(_resolved(node, tuple(overrides)))
+
+
+def make(node: str, overrides=(), **kwargs):
+    """Instantiate ``node`` of the config composed for ``overrides`` as a Hydra run does, with
+    ``kwargs`` replacing whole values of its keys (objects allowed). The target is called
+    directly, so its errors (``ConfigError`` ...) arrive unwrapped."""
+    from hydra.utils import get_object, instantiate
+
+    cfg = config_node(node, overrides)
+    if not isinstance(cfg, dict) or "_target_" not in cfg:
+        raise ValueError(f"config node {node!r} has no _target_")
+    target = get_object(cfg.pop("_target_"))
+    recursive = cfg.pop("_recursive_", True)
+    cfg.pop("_convert_", None)
+    params = {k: instantiate(v, _convert_="partial")
+              if recursive and isinstance(v, (dict, list)) else v
+              for k, v in cfg.items() if k not in kwargs}
+    return target(**params, **kwargs)
+
