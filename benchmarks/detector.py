@@ -25,6 +25,7 @@ import numpy as np  # noqa: E402
 
 from polo.mapping.synthetic import BoxScene  # noqa: E402
 from polo.perception.detector import DeticLikeDetector  # noqa: E402
+from polo.testing import make  # noqa: E402
 from polo.types import CameraSpec, Pose  # noqa: E402
 
 # typical sizes (x, y, z) in metres
@@ -77,7 +78,7 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=60)
     args = ap.parse_args()
     camera = CameraSpec()
-    det = DeticLikeDetector(false_positive_rate=0.0, recp_false_positive_rate=0.0)
+    det = make("detector", false_positive_rate=0.0, recp_false_positive_rate=0.0)
     t0 = time.perf_counter()
     table = rates(args.trials, det, camera)
     wall = time.perf_counter() - t0

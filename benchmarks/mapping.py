@@ -36,6 +36,7 @@ from polo.geometry import camera_position, depth_to_points  # noqa: E402
 from polo.mapping import Voxel3DMapper  # noqa: E402
 from polo.mapping.synthetic import room_scene  # noqa: E402
 from polo.perception import GroundTruthDetector  # noqa: E402
+from polo.testing import make  # noqa: E402
 from polo.types import CameraSpec, Pose, ScoringGrid  # noqa: E402
 
 
@@ -96,8 +97,8 @@ def main() -> None:
     dets = [det(o) for o, _ in obss]
     finite = np.mean([np.isfinite(o.depth).mean() for o, _ in obss])
 
-    ours = Voxel3DMapper()
-    exact = Voxel3DMapper(carve_levels=0)
+    ours = make("mapper")
+    exact = make("mapper", carve_levels=0)
     # warm-up (numba compile / cache load, page faults of a first map)
     run_ours(ours, obss[:3], dets[:3], start)
     run_ours(exact, obss[:3], dets[:3], start)

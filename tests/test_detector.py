@@ -11,7 +11,14 @@ import pytest
 from polo.errors import ConfigError
 from polo.mapping.synthetic import BoxScene
 from polo.perception import DeticLikeDetector, GroundTruthDetector
+from polo.testing import make
 from polo.types import CameraSpec, Detector, Observation, Pose
+
+
+def detic_like(**kw) -> DeticLikeDetector:
+    """The detector of ``detector=detic_like`` with ``kw`` replaced."""
+    return make("detector", ["detector=detic_like"], **kw)
+
 
 CAM = CameraSpec()
 CATS = {0: "floor", 1: "table", 2: "cup", 3: "vase"}
@@ -31,7 +38,7 @@ def _view(scene: BoxScene, d: float, a: float) -> Observation:
 
 def test_protocol():
     assert isinstance(GroundTruthDetector(), Detector)
-    assert isinstance(DeticLikeDetector(), Detector)
+    assert isinstance(detic_like(), Detector)
 
 
 def test_gt_detector_is_exact():
@@ -82,7 +89,7 @@ MECH = {"area50": 250.0}
 
 
 def test_detic_like_rate_falls_with_distance():
-    det = DeticLikeDetector(false_positive_rate=0.0, recp_false_positive_rate=0.0, **MECH)
+    det = detic_like(false_positive_rate=0.0, recp_false_positive_rate=0.0, **MECH)
     near, s_near = _rate(det, 1.5, 80)
     mid, _ = _rate(det, 3.0, 80)
     far, s_far = _rate(det, 5.0, 80)
@@ -94,7 +101,7 @@ def test_detic_like_rate_falls_with_distance():
 
 def test_detection_uses_real_camera_resolution():
     """The same view at a different simulated resolution gives the same detection probability."""
-    det = DeticLikeDetector(**MECH)
+    det = detic_like(**MECH)
     lo = CameraSpec(width=60, height=80)
     hi = CameraSpec(width=120, height=160)
     scene = _scene()
@@ -107,7 +114,7 @@ def test_detection_uses_real_camera_resolution():
 
 
 def test_reproducible_per_seed_and_step():
-    det = DeticLikeDetector(false_positive_rate=2.0)
+    det = detic_like(false_positive_rate=2.0)
     obs = _view(_scene(), 2.0, 0.3)
     outs = []
     for seed in (5, 5, 6):
@@ -126,18 +133,18 @@ def test_reproducible_per_seed_and_step():
 def test_confusion_fires_on_similar_class():
     _scene()
     cats = {0: "floor", 1: "table", 2: "vase"}
-    always = DeticLikeDetector(
+    always = detic_like(
         confusion={"vase": {"cup": 1.0}}, false_positive_rate=0.0, boundary_noise=0.0, **MECH
     )
     rate, _ = _rate(always, 1.2, 20, cats=cats)
     assert rate > 0.7
-    never = DeticLikeDetector(confusion={}, false_positive_rate=0.0)
+    never = detic_like(confusion={}, false_positive_rate=0.0)
     rate, _ = _rate(never, 1.2, 20, cats=cats)
     assert rate == 0.0
 
 
 def test_false_positives_and_scores_in_range():
-    det = DeticLikeDetector(false_positive_rate=3.0, recp_false_positive_rate=0.0)
+    det = detic_like(false_positive_rate=3.0, recp_false_positive_rate=0.0)
     scene = BoxScene().add((-0.5, -0.4, 0.0), (0.5, 0.4, 0.75), 1)  # no goal anywhere
     fired = 0
     for t in range(10):
@@ -154,7 +161,7 @@ def test_false_positives_and_scores_in_range():
         assert out.s_recp.min() >= 0 and out.s_recp.max() <= 1
         fired += int((out.s_goal > 0).any())
     assert fired >= 7
-    quiet = DeticLikeDetector(false_positive_rate=0.0)
+    quiet = detic_like(false_positive_rate=0.0)
     quiet.reset(
         goal_category="cup",
         receptacle_category="table",
@@ -166,7 +173,7 @@ def test_false_positives_and_scores_in_range():
 
 
 def test_boundary_noise_changes_mask_edges_only():
-    det = DeticLikeDetector(
+    det = detic_like(
         boundary_noise=0.5, false_positive_rate=0.0, max_detect_prob=1.0, confusion={}
     )
     obs = _view(_scene((0.3, 0.3, 0.3)), 1.2, 0.0)
@@ -186,11 +193,11 @@ def test_boundary_noise_changes_mask_edges_only():
 
 def test_config_errors_name_key():
     with pytest.raises(ConfigError, match="detector.area50"):
-        DeticLikeDetector(area50=0)
+        detic_like(area50=0)
     with pytest.raises(ConfigError, match="detector.boundary_noise"):
-        DeticLikeDetector(boundary_noise=2)
+        detic_like(boundary_noise=2)
     with pytest.raises(ConfigError, match="detector.confusion.cup"):
-        DeticLikeDetector(confusion={"cup": {"bowl": 0.7, "vase": 0.6}})
+        detic_like(confusion={"cup": {"bowl": 0.7, "vase": 0.6}})
 
 
 def test_configs_instantiate():

@@ -11,19 +11,30 @@ from hypothesis import strategies as st
 
 from polo.errors import ConfigError
 from polo.geometry import camera_position, pixel_rays_world
-from polo.mapping import DistanceWeightedLikelihood, Voxel3DMapper
+from polo.mapping import Voxel3DMapper
 from polo.mapping.likelihood import logit
 from polo.mapping.synthetic import BoxScene, room_scene
+from polo.testing import make
 from polo.types import CameraSpec, Detection, Mapper, MapView, Observation, Pose, ScoringGrid
 
 CAM = CameraSpec()
 TINY = CameraSpec(width=1, height=1, max_depth=3.0)
 
 
+def mapper(**kw) -> Voxel3DMapper:
+    """The mapper of ``mapper=voxel3d`` with ``kw`` replaced."""
+    return make("mapper", **kw)
+
+
+def likelihood(**kw):
+    """``mapper.likelihood`` of ``mapper=voxel3d`` with ``kw`` replaced."""
+    return make("mapper.likelihood", **kw)
+
+
 def small_mapper(**kw) -> Voxel3DMapper:
     kw.setdefault("extent_x", 8.0)
     kw.setdefault("extent_y", 8.0)
-    return Voxel3DMapper(**kw)
+    return mapper(**kw)
 
 
 def voxel_of(m: Voxel3DMapper, p) -> tuple[int, int, int]:
@@ -45,26 +56,26 @@ def one_ray(depth: float, pose=Pose(0.0, 0.0, 0.3), step: int = 0) -> Observatio
 
 
 def test_protocols():
-    m = Voxel3DMapper()
+    m = mapper()
     assert isinstance(m, Mapper) and isinstance(m, MapView)
 
 
 def test_config_errors_name_key():
     with pytest.raises(ConfigError, match="mapper.voxel_size"):
-        Voxel3DMapper(voxel_size=-1)
+        mapper(voxel_size=-1)
     with pytest.raises(ConfigError, match="mapper.p0"):
-        Voxel3DMapper(p0=1.5)
+        mapper(p0=1.5)
     with pytest.raises(ConfigError, match="mapper.likelihood.far_distance"):
-        DistanceWeightedLikelihood(close_distance=2.0, far_distance=1.0)
+        likelihood(close_distance=2.0, far_distance=1.0)
     # a close look must lower p: "checked" likelihoods at or above the prior are refused
     with pytest.raises(ConfigError, match="mapper.likelihood.p_recp_checked"):
-        Voxel3DMapper(p0=0.001, likelihood=DistanceWeightedLikelihood(p_recp_checked=0.01))
-    Voxel3DMapper(p0=0.1, p_min=0.001, likelihood=DistanceWeightedLikelihood(
+        mapper(p0=0.001, likelihood=likelihood(p_recp_checked=0.01))
+    mapper(p0=0.1, p_min=0.001, likelihood=likelihood(
         p_recp_checked=0.02, p_background_close=0.02))  # the old calibration stays expressible
 
 
 def test_grid_centred_on_start_pose():
-    m = Voxel3DMapper()
+    m = mapper()
     m.reset(Pose(3.2, -1.7, 0.0), CAM, None)
     g = m.grid3d
     assert g.shape == (30, 800, 800)
@@ -158,7 +169,7 @@ def _eq2_reference(l0, deltas, lmin, lmax):
 )
 def test_log_odds_equals_closed_form_of_eq2(seq, p0):
     """l_t = clamp(l_{t-1} + logit(p(v|o_t)) - logit(p0)) for a voxel hit in every frame."""
-    like = DistanceWeightedLikelihood()
+    like = likelihood()
     m = small_mapper(
         extent_x=8.0,
         extent_y=8.0,
@@ -348,7 +359,7 @@ def test_room_views_and_coarse_carving_agrees_with_exact():
     poses = [Pose(-1.5, -1.0, 0.5 + 1.1 * k) for k in range(4)]
     maps = {}
     for lv in (0, 3):
-        m = Voxel3DMapper(carve_levels=lv, extent_x=12.0, extent_y=12.0)
+        m = mapper(carve_levels=lv, extent_x=12.0, extent_y=12.0)
         m.reset(poses[0], CAM, None)
         for k, p in enumerate(poses):
             obs = scene.render(p, CAM, step=k)

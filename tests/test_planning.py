@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from polo.planning.follower import choose_action
-from polo.planning.planner import GeodesicPlanner
+from polo.testing import make
 from polo.types import Action, GridSpec2D, Pose
 
 
@@ -21,7 +21,7 @@ def _room(n=120, res=0.05):
 
 def test_distance_field_goes_through_the_door():
     nav, g = _room()
-    pl = GeodesicPlanner(resolution=0.1, robot_radius=0.17)
+    pl = make("planner")
     pose = Pose(1.0, 1.0, 0.0)
     pmap = pl.planning_map(nav, g, np.ones_like(nav), pose)
     src = pl.sources_near(pmap, np.array([[5.0, 1.0]]), 0.1)
@@ -36,7 +36,7 @@ def test_distance_field_goes_through_the_door():
 def test_planner_never_targets_unreachable_cells():
     nav, g = _room()
     nav[50:70, 60:62] = False  # close the door
-    pl = GeodesicPlanner(resolution=0.1, robot_radius=0.17)
+    pl = make("planner")
     pose = Pose(1.0, 1.0, 0.0)
     pmap = pl.planning_map(nav, g, np.ones_like(nav), pose)
     src = pl.sources_near(pmap, np.array([[5.0, 1.0]]), 0.1)
@@ -50,7 +50,7 @@ def test_planner_never_targets_unreachable_cells():
 
 def test_follower_reaches_goal_without_collisions():
     nav, g = _room()
-    pl = GeodesicPlanner(resolution=0.1, robot_radius=0.17)
+    pl = make("planner")
     pose = Pose(1.0, 1.0, 0.0)
     goal = np.array([[5.0, 1.0]])
     pmap = pl.planning_map(nav, g, np.ones_like(nav), pose)
@@ -74,7 +74,7 @@ def test_descend_path_ends_at_goal():
     from polo.planning.planner import descend_path
 
     nav, g = _room()
-    pl = GeodesicPlanner(resolution=0.1, robot_radius=0.17)
+    pl = make("planner")
     pose = Pose(1.0, 1.0, 0.0)
     pmap = pl.planning_map(nav, g, np.ones_like(nav), pose)
     d = pl.distance_field(pmap, pl.sources_near(pmap, np.array([[5.0, 1.0]]), 0.2))

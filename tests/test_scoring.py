@@ -9,20 +9,31 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from polo.errors import ConfigError
-from polo.scoring import (
-    GainScorer,
-    MaxProbScorer,
-    Polo2DScorer,
-    PoloScorer,
-    project_to_floor,
-    sample_candidates,
-)
+from polo.scoring import PoloScorer, project_to_floor, sample_candidates
 from polo.scoring.kernels import visible_mask
 from polo.scoring.rayset import azimuth_directions, build_traces
 from polo.scoring.reference import first_hits, line_of_sight_set, reference_sums, visible_set
+from polo.testing import make
 from polo.types import GridSpec2D, ScoringGrid
 
 U, F, O = ScoringGrid.UNKNOWN, ScoringGrid.FREE, ScoringGrid.OCCUPIED
+
+
+def polo(**kw) -> PoloScorer:
+    """The scorer of ``scorer=polo`` (POLo exact) with ``kw`` replaced."""
+    return make("scorer", ["+scorer=polo"], **kw)
+
+
+def polo_2d(**kw):
+    return make("scorer", ["+scorer=polo_2d"], **kw)
+
+
+def gain(**kw):
+    return make("scorer", ["+scorer=gain"], **kw)
+
+
+def max_prob(**kw):
+    return make("scorer", ["+scorer=max_prob"], **kw)
 
 
 def make_grid(state: np.ndarray, prob: np.ndarray | None = None, res: float = 0.1) -> ScoringGrid:
@@ -98,14 +109,14 @@ def small_cases(draw):
 @given(small_cases())
 def test_fast_matches_reference(case):
     grid, cands, kw = case
-    scorer = PoloScorer(**kw)
+    scorer = polo(**kw)
     rs = scorer.rayset(grid)
     ref = reference_sums(grid, cands, rs, kw["delta"])
     vis = fast_visible(scorer, grid, cands)
     for i, (iy, ix) in enumerate(cands):
         assert set(map(tuple, np.argwhere(vis[i]))) == visible_set(grid, iy, ix, rs)
     for backend in ("numba", "torch"):
-        got = PoloScorer(backend=backend, **kw).visibility(grid, cands)
+        got = polo(backend=backend, **kw).visibility(grid, cands)
         np.testing.assert_allclose(got[0], ref[0], rtol=1e-9, atol=1e-12)
         np.testing.assert_allclose(got[1], ref[1], rtol=1e-9, atol=1e-12)
         np.testing.assert_array_equal(got[2], ref[2])
@@ -135,7 +146,7 @@ def test_fast_matches_reference_on_agent_like_maps(z, seed):
     rays close, more than 16 layers) on the kind of map the agents score."""
     grid = _agent_like_grid(z, 17, seed)
     kw = dict(n_azimuth=32, n_elevation=12, range_m=0.75, camera_height=0.1 * z * 0.7, delta=0.5)
-    scorer = PoloScorer(**kw)
+    scorer = polo(**kw)
     cands = np.array([[8, 8], [6, 5], [10, 7], [2, 14]])
     ref = reference_sums(grid, cands, scorer.rayset(grid), kw["delta"])
     got = scorer.visibility(grid, cands)
@@ -151,7 +162,7 @@ def test_polo_2d_matches_reference(case):
     kw = {k: v for k, v in kw.items() if k in ("n_azimuth", "range_m", "delta")}
     flat = project_to_floor(grid)
     for backend in ("numba", "torch"):
-        scorer = Polo2DScorer(backend=backend, **kw)
+        scorer = polo_2d(backend=backend, **kw)
         ref = reference_sums(flat, cands, scorer.rayset(flat), kw["delta"])
         got = scorer.sums(grid, cands)
         np.testing.assert_allclose(got[0], ref[0], rtol=1e-9, atol=1e-12)
@@ -176,7 +187,7 @@ def test_rotation_by_90_degrees_rotates_the_score_map():
     s = rng.choice([U, F, O], size=(5, 16, 16), p=[0.25, 0.65, 0.1]).astype(np.int8)
     p = np.where(s == F, 0.0, rng.random(s.shape))
     grid = make_grid(s, p)
-    scorer = PoloScorer(n_azimuth=48, n_elevation=10, range_m=1.2, camera_height=0.31)
+    scorer = polo(n_azimuth=48, n_elevation=10, range_m=1.2, camera_height=0.31)
     cells = np.argwhere(np.ones((16, 16), bool))
     base = [m.reshape(16, 16) for m in scorer.visibility(grid, cells)]
     for k in (1, 2, 3):
@@ -224,7 +235,7 @@ def _box_mesh(state: np.ndarray):
 def test_visibility_agrees_with_open3d():
     o3d = pytest.importorskip("open3d")
     grid = room()
-    scorer = PoloScorer(n_azimuth=96, n_elevation=24, range_m=3.5)
+    scorer = polo(n_azimuth=96, n_elevation=24, range_m=3.5)
     rs = scorer.rayset(grid)
     verts, tris = _box_mesh(grid.state)
     scene = o3d.t.geometry.RaycastingScene()
@@ -270,7 +281,7 @@ def test_visibility_agrees_with_open3d():
 def test_ray_set_coverage_against_exact_line_of_sight():
     """The default ray set sees nearly every voxel an exact centre line of sight sees."""
     grid = room(n=30)
-    scorer = PoloScorer(range_m=3.0)  # default 640 x 64 rays
+    scorer = polo(range_m=3.0)  # scorer=polo's 640 x 64 rays
     cands = np.array([[15, 15], [6, 24]])
     vis = fast_visible(scorer, grid, cands)
     for i, (iy, ix) in enumerate(cands):
@@ -282,7 +293,7 @@ def test_ray_set_coverage_against_exact_line_of_sight():
 
 def test_raising_beta_moves_argmax_towards_probable_voxels():
     grid = room()
-    scorer = PoloScorer(n_azimuth=128, n_elevation=32, range_m=4.0)
+    scorer = polo(n_azimuth=128, n_elevation=32, range_m=4.0)
     free = (grid.state[:13] != O).all(axis=0) & (grid.state[0] == F)
     cands = np.argwhere(free)
     cost = np.zeros(len(cands))
@@ -305,11 +316,11 @@ def test_raising_beta_moves_argmax_towards_probable_voxels():
 def test_gain_and_max_prob():
     grid = room()
     cands = np.array([[20, 30], [20, 5]])
-    g = GainScorer(n_azimuth=64, n_elevation=16, range_m=4.0)
-    _, _, n_unk = PoloScorer(n_azimuth=64, n_elevation=16, range_m=4.0).visibility(grid, cands)
+    g = gain(n_azimuth=64, n_elevation=16, range_m=4.0)
+    _, _, n_unk = polo(n_azimuth=64, n_elevation=16, range_m=4.0).visibility(grid, cands)
     np.testing.assert_array_equal(g.score(grid, cands, np.zeros(2), 3.0, 0.0), n_unk)
     assert n_unk[0] > n_unk[1] > 0  # the unexplored strip is east
-    m = MaxProbScorer(reach=1.0)
+    m = max_prob(reach=1.0)
     cells = np.argwhere(np.ones((40, 40), bool))
     s = m.score(grid, cells, np.zeros(len(cells)), 0.0, 0.0)
     best = cells[s == s.max()]
@@ -317,7 +328,7 @@ def test_gain_and_max_prob():
     # every best cell is within reach (10 cells) of the p = 0.9 patch (rows 24-26, cols 10-12)
     gap = np.maximum(np.abs(best - [25, 11]) - 1, 0)
     assert np.all(np.hypot(gap[:, 0], gap[:, 1]) <= 10.0)
-    assert MaxProbScorer(num_candidates=5).num_candidates == 5
+    assert max_prob(num_candidates=5).num_candidates == 5
 
 
 def test_sample_candidates():
@@ -328,11 +339,11 @@ def test_sample_candidates():
     np.testing.assert_array_equal(a, b)
     assert a.shape == (6, 2) and mask[a[:, 0], a[:, 1]].all() and len({tuple(r) for r in a}) == 6
     assert sample_candidates(mask, 100, np.random.default_rng(0)).shape == (15, 2)
-    assert PoloScorer(num_candidates=4).select_candidates(mask, np.random.default_rng(1)).shape == (
+    assert polo(num_candidates=4).select_candidates(mask, np.random.default_rng(1)).shape == (
         4,
         2,
     )
-    assert PoloScorer().select_candidates(mask, np.random.default_rng(1)).shape == (15, 2)
+    assert polo().select_candidates(mask, np.random.default_rng(1)).shape == (15, 2)
 
 
 @pytest.mark.parametrize(
@@ -349,12 +360,12 @@ def test_sample_candidates():
 )
 def test_validation_names_the_key(kwargs, key):
     with pytest.raises(ConfigError, match=key):
-        PoloScorer(**kwargs)
+        polo(**kwargs)
 
 
 def test_runtime_input_errors():
     grid = room()
-    s = PoloScorer(n_azimuth=8, n_elevation=2, range_m=1.0)
+    s = polo(n_azimuth=8, n_elevation=2, range_m=1.0)
     with pytest.raises(ConfigError, match="agent.beta"):
         s.score(grid, np.array([[5, 5]]), np.zeros(1), beta=-1.0, lambda_=0.0)
     with pytest.raises(ValueError, match="inside"):
@@ -362,4 +373,4 @@ def test_runtime_input_errors():
     with pytest.raises(ValueError, match="shape"):
         s.score(grid, np.array([[5, 5]]), np.zeros(2), beta=1.0, lambda_=0.0)
     with pytest.raises(ConfigError, match="scorer.reach"):
-        MaxProbScorer(reach=-1)
+        max_prob(reach=-1)

@@ -16,6 +16,7 @@ goal_reached: 0.3         # m, a navigation goal counts as reached
 grid_size: 192            # scoring grid cells per side (10 cm)
 min_goal_distance: 0.5    # m, candidates closer than this are not goals
 switch_margin: 0.2        # keep the current goal unless a candidate scores this much higher
+lazy_rescore: 0           # every goal selection is a full scoring
 forward_step: ${sim.forward_step}
 turn_deg: ${sim.turn_deg}
 seed: 0

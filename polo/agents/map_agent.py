@@ -47,18 +47,18 @@ class MapAgent:
         *,
         name: str,
         planner: GeodesicPlanner,
-        replan_every: int = 20,
-        p_stop: float = 0.6,
-        stop_distance: float = 0.8,
-        goal_reached: float = 0.3,
-        forward_step: float = 0.25,
-        turn_deg: float = 30.0,
-        lambda_: float = 0.1,
-        field_every: int = 4,
+        replan_every: int,
+        p_stop: float,
+        stop_distance: float,
+        goal_reached: float,
+        forward_step: float,
+        turn_deg: float,
+        lambda_: float,
+        field_every: int,
+        seed: int,
         progress_steps: int = 15,
         progress_distance: float = 0.2,
         bad_goal_radius: float = 1.0,
-        seed: int = 0,
     ):
         check_range("agent.replan_every", replan_every, 1)
         check_range("agent.p_stop", p_stop, 0, 1, lo_open=True)
@@ -67,6 +67,10 @@ class MapAgent:
         check_range("agent.forward_step", forward_step, 0, lo_open=True)
         check_range("agent.turn_deg", turn_deg, 0, 180, lo_open=True)
         check_range("agent.lambda_", lambda_, 0)
+        check_range("agent.field_every", field_every, 1)
+        check_range("agent.progress_steps", progress_steps, 1)
+        check_range("agent.progress_distance", progress_distance, 0)
+        check_range("agent.bad_goal_radius", bad_goal_radius, 0)
         self.name = name
         self.planner = planner
         self.replan_every = replan_every
@@ -76,10 +80,6 @@ class MapAgent:
         self.forward_step = forward_step
         self.turn_deg = turn_deg
         self.lambda_ = lambda_
-        check_range("agent.field_every", field_every, 1)
-        check_range("agent.progress_steps", progress_steps, 1)
-        check_range("agent.progress_distance", progress_distance, 0)
-        check_range("agent.bad_goal_radius", bad_goal_radius, 0)
         self.field_every = field_every
         self.progress_steps = progress_steps
         self.progress_distance = progress_distance
@@ -263,9 +263,8 @@ class ScorerAgent(MapAgent):
     10 cm scoring grid around the agent; POLo-R style scorers (``scorer.select_candidates``) sample
     that many uniformly."""
 
-    def __init__(self, *, scorer, beta: float = 5.0, grid_size: int = 192,
-                 min_goal_distance: float = 0.5, switch_margin: float = 0.2,
-                 lazy_rescore: int = 0, **kwargs):
+    def __init__(self, *, scorer, beta: float, grid_size: int, min_goal_distance: float,
+                 switch_margin: float, lazy_rescore: int, **kwargs):
         super().__init__(**kwargs)
         check_range("agent.beta", beta, 0)
         check_range("agent.grid_size", grid_size, 8)
@@ -394,8 +393,7 @@ class FrontierAgent(MapAgent):
     """Frontier-based exploration: nearest (geodesic) frontier cluster of at least
     ``min_frontier_cells`` cells; then the shared approach-on-detection behaviour."""
 
-    def __init__(self, *, min_frontier_cells: int = 4, min_frontier_distance: float = 1.0,
-                 **kwargs):
+    def __init__(self, *, min_frontier_cells: int, min_frontier_distance: float, **kwargs):
         super().__init__(**kwargs)
         check_range("agent.min_frontier_cells", min_frontier_cells, 1)
         check_range("agent.min_frontier_distance", min_frontier_distance, 0)

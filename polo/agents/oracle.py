@@ -15,8 +15,7 @@ class OracleAgent:
     uses_maps = False
     needs_truth = True
 
-    def __init__(self, *, name: str = "oracle", forward_step: float = 0.25,
-                 turn_deg: float = 30.0):
+    def __init__(self, *, name: str, forward_step: float, turn_deg: float):
         check_range("agent.forward_step", forward_step, 0, lo_open=True)
         check_range("agent.turn_deg", turn_deg, 0, 180, lo_open=True)
         self.name = name

@@ -13,7 +13,7 @@ class RandomAgent:
 
     uses_maps = False
 
-    def __init__(self, *, name: str = "random", stop_probability: float = 0.002, seed: int = 0):
+    def __init__(self, *, name: str, stop_probability: float, seed: int):
         check_range("agent.stop_probability", stop_probability, 0, 1)
         self.name = name
         self.stop_probability = stop_probability

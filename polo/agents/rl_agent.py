@@ -32,10 +32,10 @@ class RLAgent:
     def __init__(
         self,
         *,
-        name: str = "rl",
-        policy_path: str | None = DEFAULT_POLICY,
-        deterministic: bool = True,
-        device: str = "cpu",
+        name: str,
+        policy_path: str | None,
+        deterministic: bool,
+        device: str,
     ):
         from polo.errors import check_choice
         from polo.rl.policy import load_policy

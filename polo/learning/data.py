@@ -166,10 +166,10 @@ class PoloNetDataModule(L.LightningDataModule):
             data-scaling curve).
     """
 
-    def __init__(self, *, data_dir: str, batch_size: int = 8, num_workers: int = 0,
-                 augment: bool = True, max_shift: int = 8, val_fraction: float = 0.1,
-                 label_scale: list[float] | None = None, scale_quantile: float = 0.995,
-                 cache_dir: str | None = None, train_pairs: int | None = None, seed: int = 0):
+    def __init__(self, *, data_dir: str, batch_size: int, num_workers: int, augment: bool,
+                 max_shift: int, val_fraction: float, label_scale: list[float] | None,
+                 scale_quantile: float, cache_dir: str | None, train_pairs: int | None,
+                 seed: int):
         super().__init__()
         check_range("data.batch_size", batch_size, 1)
         check_range("data.num_workers", num_workers, 0)

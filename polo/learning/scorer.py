@@ -23,8 +23,7 @@ class PoloNetScorer:
     """Scores candidate cells of a :class:`ScoringGrid` with a trained POLoNet.
 
     Args:
-        checkpoint: a ``polonet-v1`` file (None/default: the one shipped in
-            ``polo/assets/polonet``).
+        checkpoint: a ``polonet-v1`` file (None: the one shipped in ``polo/assets/polonet``).
         device: torch device ("cpu", "cuda", ...).
         num_threads: torch intra-op threads to use (None: leave torch's setting alone). Note it
             is a process-wide torch setting.
@@ -34,8 +33,8 @@ class PoloNetScorer:
 
     name = "polonet"
 
-    def __init__(self, *, checkpoint: str | None = DEFAULT_CHECKPOINT, device: str = "cpu",
-                 num_threads: int | None = None, precision: str = "auto"):
+    def __init__(self, *, checkpoint: str | None, device: str, num_threads: int | None,
+                 precision: str):
         check_choice("scorer.device", str(device).split(":")[0], ("cpu", "cuda", "mps"))
         if num_threads is not None:
             check_range("scorer.num_threads", num_threads, 1)

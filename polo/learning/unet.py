@@ -46,12 +46,12 @@ class PoloUNet(nn.Module):
     def __init__(
         self,
         *,
-        in_channels: int = 15,
-        out_channels: int = 2,
-        base_channels: int = 16,
-        depth: int = 4,
-        max_channels: int = 128,
-        skip_connections: bool = True,
+        in_channels: int,
+        out_channels: int,
+        base_channels: int,
+        depth: int,
+        max_channels: int,
+        skip_connections: bool,
     ):
         super().__init__()
         check_range("model.in_channels", in_channels, 1)

@@ -50,14 +50,14 @@ class DistanceWeightedLikelihood:
     def __init__(
         self,
         *,
-        p_goal: float = 0.95,
-        goal_decay: float = 4.0,
-        p_recp_far: float = 0.3,
-        p_recp_checked: float = 1e-5,
-        p_background_close: float = 1e-5,
-        p_background_far: float | None = None,
-        close_distance: float = 1.0,
-        far_distance: float = 2.0,
+        p_goal: float,
+        goal_decay: float,
+        p_recp_far: float,
+        p_recp_checked: float,
+        p_background_close: float,
+        p_background_far: float | None,
+        close_distance: float,
+        far_distance: float,
     ):
         k = "mapper.likelihood."
         for name, v in (

@@ -27,7 +27,7 @@ from scipy import ndimage
 from polo.errors import ConfigError, check_range
 from polo.geometry import camera_position, camera_rotation, pixel_rays_camera
 from polo.mapping import _kernels as K
-from polo.mapping.likelihood import DistanceWeightedLikelihood, logit
+from polo.mapping.likelihood import logit
 from polo.types import CameraSpec, Detection, GridSpec2D, Observation, Pose, ScoringGrid, Task
 
 
@@ -113,29 +113,29 @@ class Voxel3DMapper:
     def __init__(
         self,
         *,
-        voxel_size: float = 0.05,
-        extent_x: float = 40.0,
-        extent_y: float = 40.0,
-        height: float = 1.5,
-        max_range: float | None = None,
-        p_hit: float = 0.7,
-        p_miss: float = 0.4,
-        p_occ_min: float = 0.12,
-        p_occ_max: float = 0.97,
-        occupied_threshold: float = 0.5,
-        free_threshold: float = 0.5,
-        p0: float = 0.001,
-        p_min: float = 1e-6,
-        p_max: float = 0.999,
-        no_goal_cap: float = 0.5,
-        goal_evidence: float = 0.5,
-        robot_height: float = 1.4,
-        obstacle_min_height: float = 0.1,
-        floor_tolerance: float = 0.025,
-        carve_levels: int = 3,
-        carve_spacing: float = 0.7,
-        goal_support_px: int = 3,
-        likelihood=None,
+        voxel_size: float,
+        extent_x: float,
+        extent_y: float,
+        height: float,
+        max_range: float | None,
+        p_hit: float,
+        p_miss: float,
+        p_occ_min: float,
+        p_occ_max: float,
+        occupied_threshold: float,
+        free_threshold: float,
+        p0: float,
+        p_min: float,
+        p_max: float,
+        no_goal_cap: float,
+        goal_evidence: float,
+        robot_height: float,
+        obstacle_min_height: float,
+        floor_tolerance: float,
+        carve_levels: int,
+        carve_spacing: float,
+        goal_support_px: int,
+        likelihood,
     ):
         k = "mapper."
         check_range(k + "voxel_size", voxel_size, 0.005, 1.0)
@@ -163,8 +163,6 @@ class Voxel3DMapper:
             raise ConfigError(k + "carve_levels", f"expected an integer, got {carve_levels!r}")
         check_range(k + "carve_spacing", carve_spacing, 0, 2, lo_open=True)
         check_range(k + "goal_support_px", goal_support_px, 0, 64)
-        if likelihood is None:
-            likelihood = DistanceWeightedLikelihood()
         if not callable(likelihood):
             raise ConfigError(k + "likelihood", f"expected a callable, got {type(likelihood)}")
         self.voxel_size = float(voxel_size)

@@ -68,27 +68,6 @@ class GroundTruthDetector:
         )
 
 
-DEFAULT_CONFUSION: dict[str, dict[str, float]] = {
-    "cup": {"bowl": 0.08, "vase": 0.04},
-    "bowl": {"cup": 0.08, "vase": 0.03},
-    "vase": {"cup": 0.05, "bottle": 0.05, "bowl": 0.03},
-    "bottle": {"vase": 0.06},
-    "book": {"cellphone": 0.06},
-    "cellphone": {"book": 0.06},
-    "apple": {"toy": 0.05},
-    "toy": {"apple": 0.05},
-    "table": {"desk": 0.10, "counter": 0.05},
-    "desk": {"table": 0.10},
-    "counter": {"table": 0.05, "cabinet": 0.05},
-    "couch": {"chair": 0.05, "bed": 0.05},
-    "chair": {"couch": 0.05, "stool": 0.05},
-    "bed": {"couch": 0.05},
-    "stool": {"chair": 0.08},
-    "shelf": {"cabinet": 0.05},
-    "cabinet": {"shelf": 0.05, "counter": 0.03},
-}
-
-
 class DeticLikeDetector:
     """Noise model of an open-vocabulary detector.
 
@@ -115,25 +94,25 @@ class DeticLikeDetector:
     def __init__(
         self,
         *,
-        area50: float = 2000.0,
-        area_slope: float = 2.0,
-        distance_slope: float = 0.7,
-        max_detect_prob: float = 0.97,
-        min_pixels: int = 1,
-        detection_correlation: float = 0.6,
-        score_close: float = 0.9,
-        score_slope: float = 0.06,
-        score_noise: float = 0.08,
-        score_min: float = 0.3,
-        confusion: Mapping[str, Mapping[str, float]] | None = None,
-        confusion_correlation: float = 0.6,
-        confusion_score_scale: float = 0.85,
-        false_positive_rate: float = 0.05,
-        recp_false_positive_rate: float = 0.02,
-        fp_radius: float = 12.0,
-        fp_score: float = 0.45,
-        fp_score_noise: float = 0.1,
-        boundary_noise: float = 0.3,
+        area50: float,
+        area_slope: float,
+        distance_slope: float,
+        max_detect_prob: float,
+        min_pixels: int,
+        detection_correlation: float,
+        score_close: float,
+        score_slope: float,
+        score_noise: float,
+        score_min: float,
+        confusion: Mapping[str, Mapping[str, float]],
+        confusion_correlation: float,
+        confusion_score_scale: float,
+        false_positive_rate: float,
+        recp_false_positive_rate: float,
+        fp_radius: float,
+        fp_score: float,
+        fp_score_noise: float,
+        boundary_noise: float,
     ):
         k = "detector."
         check_range(k + "area50", area50, 0, lo_open=True)
@@ -154,7 +133,7 @@ class DeticLikeDetector:
         check_range(k + "fp_score", fp_score, 0, 1)
         check_range(k + "fp_score_noise", fp_score_noise, 0)
         check_range(k + "boundary_noise", boundary_noise, 0, 1)
-        conf = DEFAULT_CONFUSION if confusion is None else confusion
+        conf = confusion or {}
         self.confusion: dict[str, dict[str, float]] = {}
         for cat, row in conf.items():
             row = dict(row or {})

@@ -40,10 +40,10 @@ class GeodesicPlanner:
     def __init__(
         self,
         *,
-        resolution: float = 0.1,
-        robot_radius: float = 0.17,
-        inflation_margin: float = 0.03,
-        margin: float = 1.5,
+        resolution: float,
+        robot_radius: float,
+        inflation_margin: float,
+        margin: float,
     ):
         check_range("planner.resolution", resolution, 0, lo_open=True)
         check_range("planner.robot_radius", robot_radius, 0)

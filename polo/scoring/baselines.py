@@ -33,14 +33,14 @@ class GainScorer(PoloScorer):
     def __init__(
         self,
         *,
-        range_m: float = 10.0,
-        camera_height: float = 1.31,
-        n_azimuth: int = 640,
-        n_elevation: int = 64,
-        num_candidates: int | None = None,
-        backend: str = "numba",
-        device: str = "cpu",
-        torch_chunk: int = 4,
+        range_m: float,
+        camera_height: float,
+        n_azimuth: int,
+        n_elevation: int,
+        num_candidates: int | None,
+        backend: str,
+        device: str,
+        torch_chunk: int,
     ) -> None:
         super().__init__(
             delta=0.5,
@@ -73,7 +73,7 @@ class MaxProbScorer:
         num_candidates: as for PoloScorer (None = every candidate passed).
     """
 
-    def __init__(self, *, reach: float = 1.0, num_candidates: int | None = None) -> None:
+    def __init__(self, *, reach: float, num_candidates: int | None) -> None:
         check_range("scorer.reach", reach, 0)
         if num_candidates is not None:
             check_range("scorer.num_candidates", num_candidates, 1)

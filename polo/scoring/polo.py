@@ -127,15 +127,15 @@ class PoloScorer:
     def __init__(
         self,
         *,
-        delta: float = 0.05,
-        range_m: float = 10.0,
-        camera_height: float = 1.31,
-        n_azimuth: int = 640,
-        n_elevation: int = 64,
-        num_candidates: int | None = None,
-        backend: str = "numba",
-        device: str = "cpu",
-        torch_chunk: int = 4,
+        delta: float,
+        range_m: float,
+        camera_height: float,
+        n_azimuth: int,
+        n_elevation: int,
+        num_candidates: int | None,
+        backend: str,
+        device: str,
+        torch_chunk: int,
     ) -> None:
         check_range("scorer.delta", delta, 0, 1)
         check_range("scorer.range_m", range_m, 0, lo_open=True)
@@ -280,13 +280,13 @@ class Polo2DScorer(PoloScorer):
     def __init__(
         self,
         *,
-        delta: float = 0.05,
-        range_m: float = 10.0,
-        n_azimuth: int = 640,
-        num_candidates: int | None = None,
-        backend: str = "numba",
-        device: str = "cpu",
-        torch_chunk: int = 16,
+        delta: float,
+        range_m: float,
+        n_azimuth: int,
+        num_candidates: int | None,
+        backend: str,
+        device: str,
+        torch_chunk: int,
     ) -> None:
         super().__init__(
             delta=delta,
