@@ -161,6 +161,9 @@ def main() -> None:
 
     torch.set_num_threads(int(THREADS))
     from polo.episode import run_episode
+    from polo.testing import config_node
+
+    checked_distance = config_node("runner")["checked_distance"]
 
     out: dict = {"benchmark": "agent_loop", "threads": int(THREADS), "cores": os.cpu_count(),
                  "episodes": args.episodes, "max_steps": args.max_steps,
@@ -171,7 +174,7 @@ def main() -> None:
             eps = sim.episodes("val", args.episodes + 1)
             # warm-up episode: numba caches, house compile, first GL context
             run_episode(sim=sim, detector=det, mapper=mapper, agent=agent, episode=eps[-1],
-                        max_steps=20)
+                        max_steps=20, checked_distance=checked_distance)
             bucket: dict = defaultdict(float)
             timed(sim, "step", bucket)
             timed(mapper, "update", bucket)
@@ -186,7 +189,8 @@ def main() -> None:
                 if prof is not None:
                     prof.enable()
                 res = run_episode(sim=sim, detector=timed_det, mapper=mapper, agent=agent,
-                                  episode=ep, max_steps=args.max_steps or None)
+                                  episode=ep, max_steps=args.max_steps or None,
+                                  checked_distance=checked_distance)
                 wall += res["wall_time_s"]
                 if prof is not None:
                     prof.disable()

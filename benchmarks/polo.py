@@ -48,6 +48,7 @@ from polo.scoring.kernels import visible_mask  # noqa: E402
 from polo.scoring.rayset import RaySet, build_traces  # noqa: E402
 from polo.scoring.reference import line_of_sight_set  # noqa: E402
 from polo.scoring.synthetic import synthetic_house_grid  # noqa: E402
+from polo.testing import make  # noqa: E402
 from polo.types import GridSpec2D, ScoringGrid  # noqa: E402
 
 
@@ -216,7 +217,8 @@ def coverage_vs_line_of_sight(
             prob=grid.prob[:, y0 : iy + half, x0 : ix + half].copy(),
             grid=GridSpec2D(0, 0, grid.grid.resolution, 2 * half, 2 * half),
         )
-        s = PoloScorer(
+        s = make(
+            "scorer", ["+scorer=polo"],
             range_m=(half - 1) * grid.grid.resolution,
             camera_height=scorer.camera_height,
             n_azimuth=scorer.n_azimuth,
@@ -310,7 +312,8 @@ def real_map_grids(steps: tuple[int, ...], episode: int = 0) -> dict[int, Scorin
         ep = sim.episodes("val", episode + 1)[episode]
         for n in steps:
             run_episode(
-                sim=sim, detector=detector, mapper=mapper, agent=agent, episode=ep, max_steps=n
+                sim=sim, detector=detector, mapper=mapper, agent=agent, episode=ep, max_steps=n,
+                checked_distance=cfg.runner.checked_distance,
             )
             pose = sim.pose
             out[n] = mapper.scoring_grid(pose.x, pose.y, 192)
@@ -368,7 +371,7 @@ def main() -> None:
     n_peer = 3 if args.quick else 8
 
     grid, navigable = synthetic_house_grid(args.seed)
-    scorer = PoloScorer()
+    scorer = make("scorer", ["+scorer=polo"])
     rs = scorer.rayset(grid)
     rng = np.random.default_rng(args.seed)
     cands = sample_candidates(navigable, 150, rng)
@@ -398,7 +401,8 @@ def main() -> None:
             real = {"real_maps_error": f"{type(err).__name__}: {err}"}
 
     sub = cands[:n_peer]
-    t_torch_ours, _, _ = _timed(lambda: PoloScorer(backend="torch").visibility(grid, sub[:2]), 1)
+    torch_scorer = make("scorer", ["+scorer=polo"], backend="torch")
+    t_torch_ours, _, _ = _timed(lambda: torch_scorer.visibility(grid, sub[:2]), 1)
     per_torch_ours = t_torch_ours / 2
 
     marcher = TorchMarcher(rs)

@@ -30,7 +30,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from polo.viz.rerun_recorder import RerunRecorder  # noqa: E402
+from polo.testing import config_node, make  # noqa: E402
 
 LOOP_BUDGET_S = 1.0 / 40.0  # full agent loop >= 40 steps/s
 
@@ -48,7 +48,7 @@ def _synthetic(steps: int, reps: int, out: Path) -> dict:
     items = list(synthetic_steps(house, steps, n_voxels=20_000))
     walls, cpus, size = [], [], 0
     for rep in range(reps):
-        rec = RerunRecorder(output_dir=str(out / f"syn{rep}"))
+        rec = make("recorder", ["recorder=rerun"], output_dir=str(out / f"syn{rep}"))
         t0, c0 = time.perf_counter(), time.process_time()
         rec.start_episode(spec, house, truth)
         for item in items:
@@ -104,10 +104,13 @@ def _real(agent_name: str, steps: int, reps: int, out: Path) -> dict:
     except Exception as exc:  # noqa: BLE001 - report why instead of failing the benchmark
         return {"skipped": f"{type(exc).__name__}: {exc}"}
 
+    checked_distance = config_node("runner")["checked_distance"]
+
     def once(recorder) -> tuple[float, float, dict]:
         t0, c0 = time.perf_counter(), time.process_time()
         res = run_episode(sim=sim, detector=detector, mapper=mapper, agent=agent,
-                          episode=episode, recorder=recorder, max_steps=steps)
+                          episode=episode, recorder=recorder, max_steps=steps,
+                          checked_distance=checked_distance)
         return time.perf_counter() - t0, time.process_time() - c0, res
 
     once(None)  # warm-up: numba compilation, caches
@@ -115,7 +118,8 @@ def _real(agent_name: str, steps: int, reps: int, out: Path) -> dict:
     size, n = 0, steps
     for rep in range(reps):  # alternate, so slow phases of a busy machine hit both
         runs["without"].append(once(None)[:2])
-        wall, cpu, res = once(RerunRecorder(output_dir=str(out / f"{agent_name}{rep}")))
+        wall, cpu, res = once(make("recorder", ["recorder=rerun"],
+                                   output_dir=str(out / f"{agent_name}{rep}")))
         runs["with"].append((wall, cpu))
         size, n = os.path.getsize(res["recording"]), res["steps"]
     (bw, bc), (rw, rc) = ([min(v[i] for v in runs[k]) for i in (0, 1)]

@@ -25,12 +25,13 @@ def run_episode(
     mapper: Mapper | None,
     agent: Agent,
     episode: EpisodeSpec,
+    checked_distance: float,
     recorder: Recorder | None = None,
     max_steps: int | None = None,
-    checked_distance: float = 1.5,
     seed: int = 0,
 ) -> dict:
-    """Run ``agent`` on ``episode`` until STOP or ``max_steps``; return the episode's metrics."""
+    """Run ``agent`` on ``episode`` until STOP or ``max_steps``; return the episode's metrics.
+    ``checked_distance`` is the coverage metrics' (``runner.checked_distance``)."""
     from polo.metrics.coverage import CoverageTracker
 
     t0 = time.perf_counter()

@@ -73,7 +73,6 @@ class DatagenRunner:
             split uses agent ``i % len(agents)``.
         output_dir: data directory; split ``s`` goes to ``output_dir/s``.
         splits: episodes per split, e.g. ``{train: 40, val: 4, test: 8}`` (0 or absent: skip).
-        split, episodes: shorthand for a single split (used when ``splits`` is None).
         episode_stride: use every ``episode_stride``-th episode of the split (the simulator lists
             several episodes per house in a row: a stride spreads the rollouts over more houses).
         snapshot_every: steps between snapshots (the first at step 0).
@@ -105,28 +104,24 @@ class DatagenRunner:
         scorer,
         agents,
         output_dir: str,
-        splits: dict[str, int] | None = None,
-        split: str = "train",
-        episodes: int = 10,
-        episode_stride: int = 1,
-        snapshot_every: int = 25,
-        max_steps: int = 300,
-        label_stride: int = 3,
-        label_cells: int | None = None,
-        promising_cells: int = 0,
-        promising_radius: float = 2.0,
-        agent_cycle: list[str] | None = None,
-        min_labels: int = 16,
-        size: int = 192,
-        shard: int = 0,
-        num_shards: int = 1,
-        shard_size: int = 64,
-        progress: bool = True,
+        splits: dict[str, int],
+        episode_stride: int,
+        snapshot_every: int,
+        max_steps: int,
+        label_stride: int,
+        label_cells: int | None,
+        promising_cells: int,
+        promising_radius: float,
+        agent_cycle: list[str] | None,
+        min_labels: int,
+        size: int,
+        shard: int,
+        num_shards: int,
+        shard_size: int,
+        progress: bool,
+        seed: int,
         config: dict | None = None,
-        seed: int = 0,
     ):
-        if splits is None:
-            splits = {split: episodes}
         splits = {str(k): int(v) for k, v in dict(splits).items() if v}
         for k, v in splits.items():
             if k not in SPLITS:

@@ -33,7 +33,7 @@ import numpy as np
 import torch
 
 from polo.errors import ConfigError, DataFileError, PoloError, check_range
-from polo.learning.checkpoint import DEFAULT_CHECKPOINT, load_checkpoint
+from polo.learning.checkpoint import load_checkpoint
 from polo.learning.data import open_split
 from polo.learning.precision import autocast
 from polo.learning.precision import resolve as resolve_precision
@@ -120,14 +120,12 @@ class EvalPolonetRunner:
             and median regret per row; e.g. ``docs/results/polonet/metrics.json``).
     """
 
-    def __init__(self, *, data_dir: str, output_dir: str,
-                 checkpoints: dict[str, str | None] | None = None, split: str = "test",
-                 betas: list[float] = (1.0, 3.0, 5.0), lambdas: list[float] = (0.1,),
-                 batch_size: int = 8, max_pairs: int | None = None, device: str = "cpu",
-                 num_threads: int | None = None, precision: str = "auto",
-                 sample_candidates: int = 150, metrics_path: str | None = None,
-                 seed: int = 0, config: dict | None = None):
-        checkpoints = dict(checkpoints) if checkpoints else {"polonet": DEFAULT_CHECKPOINT}
+    def __init__(self, *, data_dir: str, output_dir: str, checkpoints: dict[str, str | None],
+                 split: str, betas: list[float], lambdas: list[float], batch_size: int,
+                 max_pairs: int | None, device: str, num_threads: int | None, precision: str,
+                 sample_candidates: int, metrics_path: str | None, seed: int,
+                 config: dict | None = None):
+        checkpoints = dict(checkpoints or {})
         if not any(checkpoints.values()):
             raise ConfigError("runner.checkpoints", "no row has a checkpoint")
         for b in betas:

@@ -15,7 +15,7 @@ import logging
 from pathlib import Path
 
 from polo.errors import ConfigError
-from polo.metrics.table import write_table
+from polo.metrics.table import PAPER_KEYS, write_table
 
 log = logging.getLogger(__name__)
 
@@ -39,10 +39,10 @@ class TableRunner:
         self,
         *,
         sweep_dir: str,
-        output_dir: str | None = None,
-        paper: dict | None = None,
-        plot: bool = True,
-        accept_code_change: bool = False,
+        output_dir: str | None,
+        paper: dict | None,
+        plot: bool,
+        accept_code_change: bool,
         config: dict | None = None,
     ):
         if sweep_dir is None or str(sweep_dir) in ("", "???"):
@@ -53,6 +53,10 @@ class TableRunner:
         self.output_dir = Path(output_dir) if output_dir else self.sweep_dir
         if paper is not None and not isinstance(paper, dict):
             raise ConfigError("runner.paper", f"expected a mapping, got {type(paper).__name__}")
+        unknown = sorted(set(paper or {}) - set(PAPER_KEYS))
+        if unknown:
+            raise ConfigError("runner.paper", f"unknown key(s) {unknown}; known: "
+                              f"{list(PAPER_KEYS)}")
         self.paper = paper or {}
         self.plot = plot
         self.accept_code_change = bool(accept_code_change)

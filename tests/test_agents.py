@@ -11,7 +11,7 @@ from hydra.utils import instantiate  # noqa: E402
 
 from polo.episode import run_episode  # noqa: E402
 from polo.testing import CONF_DIR as CONF  # noqa: E402
-from polo.testing import compose_config  # noqa: E402
+from polo.testing import compose_config, config_node  # noqa: E402
 
 EASY = ["detector=gt", "sim.min_rooms=3", "sim.max_rooms=3", "sim.min_receptacles=6",
         "sim.clutter=false"]
@@ -37,7 +37,7 @@ def test_agent_finds_object_in_easy_house(agent, easy_episode, tmp_path):
         pytest.skip(f"agent={agent} not configured")
     sim, det, mapper, ag = build(agent, tmp_path)
     res = run_episode(sim=sim, detector=det, mapper=mapper, agent=ag, episode=easy_episode,
-                      max_steps=500)
+                      max_steps=500, checked_distance=config_node("runner")["checked_distance"])
     assert res["success"] == 1.0, {k: res[k] for k in ("steps", "path_length", "called_stop")}
     assert 0 < res["spl"] <= 1
 

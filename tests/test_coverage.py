@@ -9,10 +9,17 @@ import pytest
 
 from polo.mapping.synthetic import room_scene
 from polo.metrics.coverage import CoverageTracker
+from polo.testing import config_node
 from polo.types import CameraSpec, EpisodeTruth, GridSpec2D, Pose, Surface
 
 CAM = CameraSpec()
 TABLE = Surface(instance_id=10, xmin=1.0, ymin=0.5, xmax=2.0, ymax=1.3, z=0.75)
+
+
+def tracker(truth: EpisodeTruth, **kw) -> CoverageTracker:
+    """A tracker as the eval runner builds it (``runner.checked_distance``), ``kw`` replaced."""
+    kw.setdefault("checked_distance", config_node("runner")["checked_distance"])
+    return CoverageTracker(truth=truth, camera=CAM, **kw)
 
 
 def _truth() -> EpisodeTruth:
@@ -35,7 +42,7 @@ def _truth() -> EpisodeTruth:
 def test_explored_area_monotone_and_bounded():
     truth = _truth()
     scene = room_scene()
-    cov = CoverageTracker(truth=truth, camera=CAM)
+    cov = tracker(truth)
     for k in range(12):
         cov.update(scene.render(Pose(-1.0, -1.0, k * math.pi / 6), CAM, step=k))
     curve = np.array(cov.explored_curve)
@@ -53,8 +60,8 @@ def test_explored_area_monotone_and_bounded():
 def test_exact_and_coarse_marking_agree():
     truth = _truth()
     scene = room_scene()
-    a = CoverageTracker(truth=truth, camera=CAM, carve_levels=0)
-    b = CoverageTracker(truth=truth, camera=CAM)
+    a = tracker(truth, carve_levels=0)
+    b = tracker(truth)
     for k in range(4):
         obs = scene.render(Pose(-1.0, -1.0, k * 1.3), CAM, step=k)
         a.update(obs)
@@ -65,7 +72,7 @@ def test_exact_and_coarse_marking_agree():
 def test_checked_area_needs_a_close_look():
     truth = _truth()
     scene = room_scene()
-    cov = CoverageTracker(truth=truth, camera=CAM, checked_distance=1.5)
+    cov = tracker(truth, checked_distance=1.5)
     far = Pose(-2.0, 0.9, 0.0)  # ~3 m from the table, facing it
     cov.update(scene.render(far, CAM))
     assert cov.checked_area == 0.0
@@ -77,7 +84,7 @@ def test_checked_area_needs_a_close_look():
     cov.update(scene.render(near, CAM))
     assert cov.checked_curve[-1] == cov.checked_curve[-2]
     # a wider checked distance checks more from the far pose
-    wide = CoverageTracker(truth=truth, camera=CAM, checked_distance=4.0)
+    wide = tracker(truth, checked_distance=4.0)
     wide.update(scene.render(far, CAM))
     assert wide.checked_area > 0.0
 
@@ -85,10 +92,10 @@ def test_checked_area_needs_a_close_look():
 def test_no_surfaces_and_bad_param():
     truth = _truth()
     truth.promising_surfaces = ()
-    cov = CoverageTracker(truth=truth, camera=CAM)
+    cov = tracker(truth)
     cov.update(room_scene().render(Pose(0.0, 0.0, 0.0), CAM))
     assert cov.checked_area == 0.0 and cov.explored_area > 0
     from polo.errors import ConfigError
 
     with pytest.raises(ConfigError, match="checked_distance"):
-        CoverageTracker(truth=truth, camera=CAM, checked_distance=0)
+        tracker(truth, checked_distance=0)

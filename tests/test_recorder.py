@@ -11,17 +11,22 @@ import pytest
 import rerun.chunk as rrc
 from hydra.utils import instantiate
 
-from polo.testing import compose_config
+from polo.testing import compose_config, config_node, make
 from polo.types import Action, Detection, Observation, Percept
 from polo.viz import paths
 from polo.viz.rerun_recorder import RerunRecorder
 from polo.viz.synthetic import synthetic_house, synthetic_spec, synthetic_steps, synthetic_truth
 
 
+def rerun(**kw) -> RerunRecorder:
+    """The recorder of ``recorder=rerun`` with ``kw`` replaced."""
+    return make("recorder", ["recorder=rerun"], **kw)
+
+
 def _record(tmp_path, n_steps=35, **kw):
     house = synthetic_house()
     truth, spec = synthetic_truth(house), synthetic_spec(house)
-    rec = RerunRecorder(output_dir=str(tmp_path), strict=kw.pop("strict", True), **kw)
+    rec = rerun(output_dir=str(tmp_path), strict=kw.pop("strict", True), **kw)
     rec.start_episode(spec, house, truth)
     steps = list(synthetic_steps(house, n_steps, n_voxels=2000, rgb=True))
     for s in steps:
@@ -103,7 +108,7 @@ def test_logging_failure_warns_and_counts_but_does_not_stop(tmp_path, caplog):
             raise RuntimeError("mapper bug")
 
     house = synthetic_house()
-    rec = RerunRecorder(output_dir=str(tmp_path), voxels_every=1)
+    rec = rerun(output_dir=str(tmp_path), voxels_every=1)
     rec.start_episode(synthetic_spec(house), house, synthetic_truth(house))
     depth = np.ones((16, 12), np.float32)
     for step, (_, percept, *_rest) in enumerate(synthetic_steps(house, 3, height=16, width=12)):
@@ -120,7 +125,7 @@ def test_logging_failure_warns_and_counts_but_does_not_stop(tmp_path, caplog):
     assert Path(path).is_file() and "logging failures" in caplog.text
     assert paths.metric("x") in _read(path)
 
-    strict = RerunRecorder(output_dir=str(tmp_path / "strict"), voxels_every=1, strict=True)
+    strict = rerun(output_dir=str(tmp_path / "strict"), voxels_every=1, strict=True)
     strict.start_episode(synthetic_spec(house), house, synthetic_truth(house))
     with pytest.raises(RuntimeError, match="mapper bug"):
         strict.log_step(0, percept, Action.MOVE_FORWARD, None, {})
@@ -129,7 +134,7 @@ def test_logging_failure_warns_and_counts_but_does_not_stop(tmp_path, caplog):
 
 def test_episode_cap_and_bad_values(tmp_path):
     house = synthetic_house()
-    rec = RerunRecorder(output_dir=str(tmp_path), episodes=1)
+    rec = rerun(output_dir=str(tmp_path), episodes=1)
     for i in range(2):
         rec.start_episode(synthetic_spec(house, f"ep{i}"), house, synthetic_truth(house))
         out = rec.end_episode({})
@@ -138,7 +143,7 @@ def test_episode_cap_and_bad_values(tmp_path):
     from polo.errors import ConfigError
 
     with pytest.raises(ConfigError, match="recorder.voxels_every"):
-        RerunRecorder(output_dir=str(tmp_path), voxels_every=-1)
+        rerun(output_dir=str(tmp_path), voxels_every=-1)
 
 
 def _compose(overrides, tmp_path):
@@ -157,8 +162,7 @@ def test_real_sim_episode_is_recorded(tmp_path):
     """End to end with the real simulator, mapper and episode loop (skips until they exist)."""
     sim_mod = pytest.importorskip("polo.sim.mujoco_sim")
     pytest.importorskip("polo.metrics.coverage")
-    voxel_map = pytest.importorskip("polo.mapping.voxel_map")
-    from polo.agents.random_agent import RandomAgent
+    pytest.importorskip("polo.mapping.voxel_map")
     from polo.episode import run_episode
 
     class NoDetector:  # zero scores: the recorder only needs the shapes
@@ -169,15 +173,14 @@ def test_real_sim_episode_is_recorded(tmp_path):
             z = np.zeros(obs.depth.shape, np.float32)
             return Detection(z, z)
 
-    class MappingRandomAgent(RandomAgent):
-        uses_maps = True
-
     sim = sim_mod.MujocoHouseSim(backend="raycast", render_rgb=False)
     episode = sim.episodes("val", 1)[0]
-    rec = RerunRecorder(output_dir=str(tmp_path), voxels_every=5, strict=True)
-    res = run_episode(sim=sim, detector=NoDetector(), mapper=voxel_map.Voxel3DMapper(),
-                      agent=MappingRandomAgent(stop_probability=0.0), episode=episode,
-                      recorder=rec, max_steps=12)
+    rec = rerun(output_dir=str(tmp_path), voxels_every=5, strict=True)
+    agent = make("agent", ["agent=random"], stop_probability=0.0)
+    agent.uses_maps = True  # a random agent that still updates the map (voxels to record)
+    res = run_episode(sim=sim, detector=NoDetector(), mapper=make("mapper"), agent=agent,
+                      episode=episode, recorder=rec, max_steps=12,
+                      checked_distance=config_node("runner")["checked_distance"])
     ents = _read(res["recording"])
     tr = _column(ents[paths.ROBOT_BASE], "Transform3D:translation")
     assert [t for t, _ in tr] == list(range(res["steps"]))

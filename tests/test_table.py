@@ -20,7 +20,7 @@ from polo.config import register_resolvers
 from polo.errors import ConfigError
 from polo.metrics.table import build_table, detector_gaps, to_csv, to_markdown
 from polo.results import append_jsonl
-from runners.table import TableRunner
+from polo.testing import make
 
 ROOT = Path(__file__).resolve().parents[1]
 CONF = ROOT / "conf"
@@ -126,13 +126,13 @@ def test_runner_writes_files_with_paper_numbers(sweep, tmp_path):
 
 def test_bad_sweep_dir_is_one_line(tmp_path):
     with pytest.raises(ConfigError, match=r"runner.sweep_dir: .*does not exist"):
-        TableRunner(sweep_dir=str(tmp_path / "nope"))
+        make("runner", ["runner=table"], sweep_dir=str(tmp_path / "nope"))
     with pytest.raises(ConfigError, match="runner.sweep_dir"):
-        TableRunner(sweep_dir="???")
+        make("runner", ["runner=table"], sweep_dir="???")
 
 
 def test_empty_sweep_gives_empty_table(tmp_path):
-    TableRunner(sweep_dir=str(tmp_path)).run()
+    make("runner", ["runner=table"], sweep_dir=str(tmp_path)).run()
     assert (tmp_path / "table.md").exists() and (tmp_path / "curves.png").exists()
 
 

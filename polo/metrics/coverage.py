@@ -113,7 +113,7 @@ class CoverageTracker:
         self,
         truth: EpisodeTruth,
         camera: CameraSpec,
-        checked_distance: float = 1.5,
+        checked_distance: float,
         surface_resolution: float = 0.05,
         surface_tolerance: float = 0.03,
         carve_levels: int = 2,

@@ -324,6 +324,10 @@ def order_rows(rows: list[Row], order: list[str] | None) -> list[Row]:
 
 
 # -- paper numbers -------------------------------------------------------------------------------
+# the keys of the paper mapping (conf/table/paper.yaml) that the table reads
+PAPER_KEYS = ("names", "beta_free", "order", "rows", "paired_reference", "paired_pairs")
+
+
 def paper_lookup(paper: dict | None, row: Row) -> dict:
     """The paper's numbers for a row: ``{metric: value}``; unknown metrics are absent. Only a
     test-split row with the paper's settings (no variant label) is compared with the paper."""
