@@ -51,6 +51,7 @@ def _train_speed(ckpt: str, args) -> dict:
     from polo.learning.checkpoint import load_checkpoint
     from polo.learning.precision import autocast
     from polo.learning.system import PoloNetSystem
+    from polo.testing import system_kwargs
 
     torch.set_num_threads(max(args.threads))
     out = {}
@@ -63,8 +64,7 @@ def _train_speed(ckpt: str, args) -> dict:
     for prec in ("fp32", "bf16"):
         net, meta = load_checkpoint(ckpt)
         system = PoloNetSystem(net=net.train(), model_kwargs=meta["model"],
-                               label_scale=meta["label_scale"], exploit_weight=5.0,
-                               rank_weight=0.1)
+                               label_scale=meta["label_scale"], **system_kwargs())
         opt = torch.optim.AdamW(system.parameters(), lr=1e-4)
         ts = []
         for i in range(args.train_steps + 1):
@@ -88,13 +88,13 @@ def _agreement(ckpt: str, args) -> dict:
     """Test MAE and regret of one checkpoint in fp32 and bf16 on the same pairs."""
     import tempfile
 
-    from runners.eval_polonet import EvalPolonetRunner
+    from polo.testing import make
 
     out = {}
     for prec in ("fp32", "bf16"):
-        r = EvalPolonetRunner(data_dir=args.data_dir, output_dir=tempfile.mkdtemp(),
-                              checkpoints={"polonet": ckpt}, max_pairs=args.max_pairs,
-                              precision=prec, num_threads=max(args.threads)).run()
+        r = make("runner", ["runner=eval_polonet"], data_dir=args.data_dir,
+                 output_dir=tempfile.mkdtemp(), checkpoints={"polonet": ckpt},
+                 max_pairs=args.max_pairs, precision=prec, num_threads=max(args.threads)).run()
         row = r["rows"][0]
         out[f"test_mae_{prec}"] = row["mae"]
         for k, v in row["regret"].items():
@@ -120,10 +120,8 @@ def main() -> dict:
     from polo.learning.checkpoint import DEFAULT_CHECKPOINT, save_checkpoint
     from polo.learning.features import navigable_cells, path_cost_from_center
     from polo.learning.precision import bf16_supported
-    from polo.learning.scorer import PoloNetScorer
-    from polo.learning.unet import PoloUNet
-    from polo.scoring.polo import PoloScorer
     from polo.scoring.synthetic import synthetic_house_grid
+    from polo.testing import make
 
     grid, _ = synthetic_house_grid(seed=3, size=192)
     cand = navigable_cells(grid)
@@ -135,7 +133,7 @@ def main() -> dict:
     if not trained:
         import tempfile
 
-        net = PoloUNet(base_channels=12, max_channels=96)
+        net = make("model", ["+model=unet"])
         ckpt = os.path.join(tempfile.mkdtemp(), "untrained.pt")
         save_checkpoint(ckpt, net=net, model_kwargs=net.config, label_scale=[1.0, 1.0])
 
@@ -143,7 +141,8 @@ def main() -> dict:
                  "bf16_native": bf16_supported("cpu")}
     for prec in ("fp32", "bf16"):
         for th in args.threads:
-            scorer = PoloNetScorer(checkpoint=ckpt, num_threads=th, precision=prec)
+            scorer = make("scorer", ["+scorer=polonet"], checkpoint=ckpt, num_threads=th,
+                          precision=prec)
             for _ in range(2):
                 _decision(scorer, grid, cand, cost)
             ts = []
@@ -165,7 +164,7 @@ def main() -> dict:
     if args.data_dir:
         res.update(_agreement(ckpt, args))
 
-    exact = PoloScorer()
+    exact = make("scorer", ["+scorer=polo"])
     exact.sums(grid, cand[:16])  # compile
     ts = []
     for _ in range(args.exact_repeats):

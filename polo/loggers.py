@@ -46,8 +46,8 @@ class WandbLogger:
 
     Args:
         project: wandb project name.
-        mode: ``offline`` (default: files only, no network, no account), ``online`` (needs a
-            logged-in account) or ``disabled`` (no-op run).
+        mode: ``offline`` (as ``logger=wandb`` sets it: files only, no network, no account),
+            ``online`` (needs a logged-in account) or ``disabled`` (no-op run).
         entity: wandb entity (team / user) for online runs; None = the account's default.
         tags: tags of the run.
         job_type: wandb job type (e.g. ``eval``, ``train``).
@@ -58,13 +58,13 @@ class WandbLogger:
     def __init__(
         self,
         *,
-        project: str = "polo",
-        mode: str = "offline",
-        entity: str | None = None,
-        tags: list[str] | None = None,
-        job_type: str = "eval",
-        silent: bool = True,
-        system_stats: bool = False,
+        project: str,
+        mode: str,
+        entity: str | None,
+        tags: list[str] | None,
+        job_type: str,
+        silent: bool,
+        system_stats: bool,
     ):
         _check(project, mode)
         self.project, self.mode, self.entity = project, mode, entity
@@ -139,19 +139,20 @@ def _cell(v: Any) -> Any:
 def lightning_logger(
     output_dir: str,
     *,
-    project: str = "polo",
-    mode: str = "offline",
+    project: str,
+    mode: str,
+    tags: list[str] | None,
+    silent: bool,
+    system_stats: bool,
     name: str | None = None,
     group: str | None = None,
     job_type: str = "train",
-    tags: list[str] | None = None,
-    silent: bool = True,
-    system_stats: bool = False,
     log_model: bool = False,
     **kwargs: Any,
 ):
-    """A ``lightning.pytorch.loggers.WandbLogger`` set up like :class:`WandbLogger`: offline by
-    default, files under ``<output_dir>/wandb/``. ``kwargs`` go to ``wandb.init``."""
+    """A ``lightning.pytorch.loggers.WandbLogger`` set up like :class:`WandbLogger` (the
+    ``logger=wandb`` node's settings), files under ``<output_dir>/wandb/``. ``kwargs`` go to
+    ``wandb.init``."""
     _check(project, mode)
     from lightning.pytorch.loggers import WandbLogger as LightningWandbLogger
 

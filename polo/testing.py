@@ -72,3 +72,15 @@ def make(node: str, overrides=(), **kwargs):
               for k, v in cfg.items() if k not in kwargs}
     return target(**params, **kwargs)
 
+
+def system_kwargs(overrides=()) -> dict:
+    """The optimiser and loss keywords ``runner=train`` gives :class:`PoloNetSystem` (all but
+    ``net``, ``model_kwargs``, ``label_scale``; ``total_steps`` 0: no decay)."""
+    from dataclasses import fields
+
+    from polo.learning.system import LossParams
+
+    runner = config_node("runner", ["runner=train", *overrides])
+    keys = ["lr", "weight_decay", "warmup_steps", *(f.name for f in fields(LossParams))]
+    return {**{k: runner[k] for k in keys}, "total_steps": 0}
+

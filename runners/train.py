@@ -13,15 +13,16 @@ from __future__ import annotations
 import json
 import logging
 import time
+from dataclasses import asdict
 from pathlib import Path
 
 import torch
 from lightning.pytorch.callbacks import Callback
 
-from polo.errors import ConfigError, check_choice, check_int, check_range
+from polo.errors import ConfigError, build_params, check_choice, check_int, check_range
 from polo.learning.checkpoint import load_checkpoint, save_checkpoint
 from polo.learning.precision import lightning_precision
-from polo.learning.system import PoloNetSystem
+from polo.learning.system import LossParams, PoloNetSystem
 from polo.provenance import code_version, display_path, strip_cwd
 
 log = logging.getLogger(__name__)
@@ -37,9 +38,9 @@ def lightning_logger(logger, output_dir: Path):
             from polo.loggers import lightning_logger as make
         except ImportError:
             make = None
-        if make is not None:
-            kw = {k: getattr(logger, k) for k in ("project", "mode", "tags")
-                  if getattr(logger, k, None) is not None}
+        keys = ("project", "mode", "tags", "silent", "system_stats")  # the logger=wandb settings
+        if make is not None and all(hasattr(logger, k) for k in keys):
+            kw = {k: getattr(logger, k) for k in keys}
             return make(str(output_dir), job_type="train", name=output_dir.name[:120], **kw)
     return CSVLogger(str(output_dir), name="lightning_logs")
 
@@ -79,9 +80,6 @@ class TrainRunner:
         precision: ``auto`` (bf16 autocast where the device runs bf16 natively, else fp32),
             ``bf16``, ``fp32``, or any Lightning precision string (``16-mixed``, ...).
         num_threads: torch CPU threads (None: torch's default).
-        exploit_weight, rank_weight, betas, lambda_, tau: the loss (:mod:`polo.learning.system`):
-            L1 weight of the exploitation channel, weight of the listwise decision loss, and the
-            betas / path-cost decay / temperature it (and the validation regret) uses.
         monitor: the validation metric that selects the exported checkpoint (``val/regret``:
             mean decision regret over ``betas``; ``val/mae``).
         init_checkpoint: start from the weights of this ``polonet-v1`` file (same architecture;
@@ -91,6 +89,9 @@ class TrainRunner:
             (small ``polonet-v1`` files: the MAE / regret-vs-epochs curve evaluates them).
         resume: continue from ``last.ckpt`` when the run dir has one.
         fast_dev_run: one batch of train/val (smoke test).
+        loss: the loss and validation regret, every field of
+            :class:`polo.learning.system.LossParams` (exploit_weight, rank_weight, betas,
+            lambda_, tau; checked there).
     """
 
     def __init__(
@@ -99,37 +100,34 @@ class TrainRunner:
         net,
         data,
         output_dir: str,
-        logger=None,
-        max_epochs: int = 30,
-        max_steps: int = -1,
-        max_time_min: float | None = None,
-        lr: float = 2e-3,
-        weight_decay: float = 1e-4,
-        warmup_steps: int = 50,
-        accelerator: str = "cpu",
-        devices: int | str = 1,
-        strategy: str = "auto",
-        num_nodes: int = 1,
-        precision: str = "auto",
-        num_threads: int | None = None,
-        check_val_every_n_epoch: int = 1,
-        val_check_interval: int | None = None,
-        log_every_n_steps: int = 10,
-        exploit_weight: float = 1.0,
-        rank_weight: float = 0.0,
-        betas: tuple[float, ...] = (1.0, 3.0, 5.0),
-        lambda_: float = 0.1,
-        tau: float = 0.05,
-        monitor: str = "val/regret",
-        init_checkpoint: str | None = None,
-        export_path: str | None = None,
-        export_epochs: bool = True,
-        resume: bool = True,
-        fast_dev_run: bool = False,
-        progress: bool = True,
-        seed: int = 0,
+        logger,
+        max_epochs: int,
+        max_steps: int,
+        max_time_min: float | None,
+        lr: float,
+        weight_decay: float,
+        warmup_steps: int,
+        accelerator: str,
+        devices: int | str,
+        strategy: str,
+        num_nodes: int,
+        precision: str,
+        num_threads: int | None,
+        check_val_every_n_epoch: int,
+        val_check_interval: int | None,
+        log_every_n_steps: int,
+        monitor: str,
+        init_checkpoint: str | None,
+        export_path: str | None,
+        export_epochs: bool,
+        resume: bool,
+        fast_dev_run: bool,
+        progress: bool,
+        seed: int,
         config: dict | None = None,
+        **loss,
     ):
+        self.loss = build_params(LossParams, loss, "runner")
         max_epochs = check_int("runner.max_epochs", max_epochs, 1)
         if max_steps != -1:
             max_steps = check_int("runner.max_steps", max_steps, 1)
@@ -156,10 +154,6 @@ class TrainRunner:
         self.val_check_interval = val_check_interval
         self.log_every_n_steps = log_every_n_steps
         check_choice("runner.monitor", monitor, ("val/regret", "val/mae", "val/rank"))
-        self.loss_kwargs = {"exploit_weight": float(exploit_weight),
-                            "rank_weight": float(rank_weight),
-                            "betas": [float(b) for b in betas], "lambda_": float(lambda_),
-                            "tau": float(tau)}
         self.monitor = monitor
         self.init_checkpoint = init_checkpoint
         self.export_path = export_path
@@ -187,7 +181,7 @@ class TrainRunner:
         system = PoloNetSystem(net=self.net, model_kwargs=self.model_kwargs,
                                label_scale=self.data.label_scale, lr=self.lr,
                                weight_decay=self.weight_decay, warmup_steps=self.warmup_steps,
-                               total_steps=self._total_steps(), **self.loss_kwargs)
+                               total_steps=self._total_steps(), **asdict(self.loss))
         ckpt_dir = self.output_dir / "checkpoints"
         if self.init_checkpoint and not (ckpt_dir / "last.ckpt").exists():
             init, meta = load_checkpoint(self.init_checkpoint)
@@ -244,7 +238,7 @@ class TrainRunner:
                 "fit_seconds_this_session": round(wall, 1), "augment": self.data.augment,
                 "precision": self.precision, "monitor": self.monitor,
                 "init_checkpoint": (display_path(self.init_checkpoint)
-                                    if self.init_checkpoint else None), **self.loss_kwargs,
+                                    if self.init_checkpoint else None), **asdict(self.loss),
                 "config": strip_cwd(self.config)}
         out = save_checkpoint(self.output_dir / "polonet.pt", net=system.net,
                               model_kwargs=self.model_kwargs, label_scale=self.data.label_scale,

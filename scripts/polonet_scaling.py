@@ -34,7 +34,7 @@ def evaluate_runs(runs: list[str], data_dir: str, max_pairs: int | None, threads
 
     from polo.learning.checkpoint import load_checkpoint
     from polo.provenance import display_path
-    from runners.eval_polonet import EvalPolonetRunner
+    from polo.testing import make
 
     torch.set_num_threads(threads)
     out = {"data_dir": display_path(data_dir), "max_pairs": max_pairs, "runs": {}}
@@ -51,8 +51,9 @@ def evaluate_runs(runs: list[str], data_dir: str, max_pairs: int | None, threads
         info = meta.get("info", {})
         rows = []
         for f in files:
-            r = EvalPolonetRunner(data_dir=data_dir, output_dir=tempfile.mkdtemp(),
-                                  checkpoints={"polonet": str(f)}, max_pairs=max_pairs).run()
+            r = make("runner", ["runner=eval_polonet"], data_dir=data_dir,
+                     output_dir=tempfile.mkdtemp(), checkpoints={"polonet": str(f)},
+                     max_pairs=max_pairs).run()
             row = r["rows"][0]
             _, m = load_checkpoint(f)
             inf, met = m.get("info", {}), m.get("metrics", {})

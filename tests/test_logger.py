@@ -12,7 +12,19 @@ from hydra.utils import instantiate
 
 from polo.errors import ConfigError
 from polo.loggers import WandbLogger, lightning_logger
-from polo.testing import compose_config
+from polo.testing import compose_config, config_node, make
+
+
+def wandb(**kw) -> WandbLogger:
+    """The logger of ``logger=wandb`` with ``kw`` replaced."""
+    return make("logger", ["logger=wandb"], **kw)
+
+
+def lightning_wandb(output_dir: str, **kw):
+    """``lightning_logger`` with the ``logger=wandb`` settings the train runner passes."""
+    node = config_node("logger", ["logger=wandb"])
+    keys = ("project", "mode", "tags", "silent", "system_stats")
+    return lightning_logger(output_dir, **{**{k: node[k] for k in keys}, **kw})
 
 
 def _records(path: Path):
@@ -68,7 +80,7 @@ def _parse_run(run_dir: Path) -> dict:
 
 
 def test_offline_run_lives_in_the_output_dir(tmp_path):
-    lg = WandbLogger(project="polo-test")
+    lg = wandb(project="polo-test")
     lg.start(name="job", config={"agent": {"beta": 3}}, output_dir=str(tmp_path), group="oracle")
     run_dir = Path(lg.run_dir)
     lg.log({"episode/success": 1.0, "episode/spl": 0.5}, step=1)
@@ -89,7 +101,7 @@ def test_offline_run_lives_in_the_output_dir(tmp_path):
 
 
 def test_failed_job_still_closes_its_run(tmp_path):
-    lg = WandbLogger()
+    lg = wandb()
     lg.start(name="bad", config={}, output_dir=str(tmp_path))
     run_dir = Path(lg.run_dir)
     lg.log({"x": 1.0}, step=0)
@@ -100,9 +112,9 @@ def test_failed_job_still_closes_its_run(tmp_path):
 
 def test_bad_mode_names_the_key(tmp_path):
     with pytest.raises(ConfigError, match="logger.mode"):
-        WandbLogger(mode="cloud")
+        wandb(mode="cloud")
     with pytest.raises(ConfigError, match="logger.mode"):
-        lightning_logger(str(tmp_path), mode="cloud")
+        lightning_wandb(str(tmp_path), mode="cloud")
 
 
 def _compose(overrides, tmp_path):
@@ -116,7 +128,7 @@ def test_logger_from_config(tmp_path):
 
 
 def test_lightning_logger_is_offline_inside_the_output_dir(tmp_path):
-    lg = lightning_logger(str(tmp_path), name="train")
+    lg = lightning_wandb(str(tmp_path), name="train")
     lg.log_metrics({"train/loss": 0.25}, step=3)
     run_dir = Path(lg.experiment.dir).parent
     lg.experiment.finish()

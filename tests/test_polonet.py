@@ -15,10 +15,16 @@ from polo.learning.augment import augment_pair, dihedral, translate
 from polo.learning.checkpoint import load_checkpoint, save_checkpoint
 from polo.learning.features import navigable_cells, path_cost_from_center, polonet_input
 from polo.learning.system import PoloNetSystem, masked_l1
-from polo.learning.unet import PoloUNet
+from polo.testing import make, system_kwargs
 from polo.types import GridSpec2D, ScoringGrid
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def polonet_scorer(checkpoint: str):
+    """``scorer=polonet`` on ``checkpoint``, leaving torch's thread count alone (the YAML's 1
+    is for eval jobs)."""
+    return make("scorer", ["+scorer=polonet"], checkpoint=checkpoint, num_threads=None)
 
 
 def _have(*mods: str) -> bool:
@@ -86,15 +92,14 @@ def test_dihedral_group_and_translation():
 def test_rotation_augmentation_commutes_with_exact_polo():
     """Rotating the map by 90 degrees rotates the exact labels (the ray set is symmetric under
     quarter turns: exact); mirroring mirrors them up to the ray discretisation (< 0.5%)."""
-    from polo.scoring.polo import PoloScorer
-
     g = _grid(48)
     cand = navigable_cells(g, stride=3)
     assert len(cand) > 10
     mask = np.zeros((48, 48), bool)
     mask[cand[:, 0], cand[:, 1]] = True
     for n_azimuth, ks, rtol in ((64, (1, 2, 3), 1e-9), (640, (4, 5), 5e-3)):
-        scorer = PoloScorer(n_azimuth=n_azimuth, n_elevation=8, range_m=3.0)
+        scorer = make("scorer", ["+scorer=polo"], n_azimuth=n_azimuth, n_elevation=8,
+                      range_m=3.0)
         e, x = scorer.sums(g, cand)
         lab = np.zeros((2, 48, 48))
         lab[0, cand[:, 0], cand[:, 1]], lab[1, cand[:, 0], cand[:, 1]] = e, x
@@ -112,12 +117,12 @@ def test_rotation_augmentation_commutes_with_exact_polo():
 # -- network, training system, checkpoint -------------------------------------------------------
 def test_unet_shapes_and_ablation():
     for skip in (True, False):
-        net = PoloUNet(base_channels=4, depth=3, skip_connections=skip)
+        net = make("model", ["+model=unet"], base_channels=4, depth=3, skip_connections=skip)
         assert net(torch.zeros(2, 15, 32, 32)).shape == (2, 2, 32, 32)
     with pytest.raises(ValueError):
         net(torch.zeros(1, 15, 30, 30))
     with pytest.raises(ConfigError, match="model.depth"):
-        PoloUNet(depth=0)
+        make("model", ["+model=unet"], depth=0)
 
 
 def test_overfits_a_tiny_batch():
@@ -129,7 +134,7 @@ def test_overfits_a_tiny_batch():
     y = torch.nn.functional.avg_pool2d((x < 0).float().mean(1, keepdim=True), 3, 1, 1)
     y = torch.cat([y, 0.5 * y.flip(-1)], 1)
     m = torch.ones(2, 16, 16, dtype=torch.bool)
-    net = PoloUNet(base_channels=8, depth=2)
+    net = make("model", ["+model=unet"], base_channels=8, depth=2)
     opt = torch.optim.Adam(net.parameters(), lr=3e-3)
     first = None
     for _ in range(120):
@@ -144,7 +149,7 @@ def test_overfits_a_tiny_batch():
 
 
 def test_checkpoint_round_trip(tmp_path):
-    net = PoloUNet(base_channels=4, depth=2)
+    net = make("model", ["+model=unet"], base_channels=4, depth=2)
     p = save_checkpoint(tmp_path / "p.pt", net=net, model_kwargs=net.config,
                         label_scale=[100.0, 2.0], metrics={"val/mae": 0.1})
     net2, meta = load_checkpoint(p)
@@ -153,9 +158,7 @@ def test_checkpoint_round_trip(tmp_path):
     assert torch.allclose(net(x), net2(x))
     assert meta["label_scale"] == [100.0, 2.0] and meta["metrics"]["val/mae"] == 0.1
 
-    from polo.learning.scorer import PoloNetScorer
-
-    sc = PoloNetScorer(checkpoint=str(p))
+    sc = polonet_scorer(str(p))
     g = ScoringGrid(state=np.zeros((15, 20, 20), np.int8), prob=np.full((15, 20, 20), 0.05,
                     np.float32), grid=GridSpec2D(0, 0, 0.1, 20, 20))  # padded to 20 -> 20
     cand = np.array([[3, 4], [10, 10]])
@@ -168,25 +171,24 @@ def test_checkpoint_round_trip(tmp_path):
 
 
 def test_missing_or_corrupt_checkpoint_is_one_line(tmp_path):
-    from polo.learning.scorer import PoloNetScorer
-
     with pytest.raises(CheckpointError, match="not found.*runner=datagen") as e:
-        PoloNetScorer(checkpoint=str(tmp_path / "nope.pt"))
+        polonet_scorer(str(tmp_path / "nope.pt"))
     assert "\n" not in str(e.value) and "nope.pt" in str(e.value)
     bad = tmp_path / "bad.pt"
     bad.write_bytes(b"not a checkpoint at all")
     with pytest.raises(CheckpointError, match="corrupt") as e:
-        PoloNetScorer(checkpoint=str(bad))
+        polonet_scorer(str(bad))
     assert "\n" not in str(e.value) and "bad.pt" in str(e.value)
     torch.save({"format": "polonet-v1", "model": {"depth": 2}, "state_dict": {},
                 "label_scale": [1.0, 1.0]}, tmp_path / "wrong.pt")
     with pytest.raises(CheckpointError, match="does not match"):
-        PoloNetScorer(checkpoint=str(tmp_path / "wrong.pt"))
+        polonet_scorer(str(tmp_path / "wrong.pt"))
 
 
 def test_system_logs_the_documented_keys():
-    net = PoloUNet(base_channels=4, depth=2)
-    sysm = PoloNetSystem(net=net, model_kwargs=net.config, label_scale=[1.0, 1.0])
+    net = make("model", ["+model=unet"], base_channels=4, depth=2)
+    sysm = PoloNetSystem(net=net, model_kwargs=net.config, label_scale=[1.0, 1.0],
+                         **system_kwargs())
     assert "net" not in sysm.hparams and sysm.hparams.label_scale == [1.0, 1.0]
     assert torch.equal(sysm.label_scale, torch.tensor([1.0, 1.0]))
 
@@ -214,7 +216,7 @@ def _compose(overrides, out: Path):
 def test_datagen_train_eval_end_to_end(tmp_path):
     from hydra.utils import instantiate
 
-    from polo.learning.data import PoloNetDataModule, open_split
+    from polo.learning.data import open_split
     from polo.learning.shards import read_index
 
     data = tmp_path / "data"
@@ -237,7 +239,7 @@ def test_datagen_train_eval_end_to_end(tmp_path):
     again.agents = runner.agents
     assert again.run()["train"]["new_pairs"] == 0
 
-    dm = PoloNetDataModule(data_dir=str(data), batch_size=2)
+    dm = make("data", ["+data=polonet"], data_dir=str(data), batch_size=2)
     dm.setup("fit")
     assert len(dm.splits["val"]) >= 1 and min(dm.label_scale) > 0
 

@@ -12,7 +12,7 @@ import torch
 from polo.errors import ConfigError
 from polo.learning import precision
 from polo.learning.system import PoloNetSystem, decision_terms
-from polo.learning.unet import PoloUNet
+from polo.testing import make, system_kwargs
 from polo.types import GridSpec2D, ScoringGrid
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
@@ -39,8 +39,6 @@ class _FakeScorer:
 
 
 def _datagen(**kw):
-    from runners.datagen import DatagenRunner
-
     class _Agent:
         def act(self, p):
             return 0
@@ -48,9 +46,9 @@ def _datagen(**kw):
         def reset(self, *a):
             pass
 
-    return DatagenRunner(sim=None, detector=None, mapper=None, scorer=_FakeScorer(),
-                         agents={"a": _Agent(), "b": _Agent()}, output_dir="unused",
-                         splits={"train": 1}, **kw)
+    return make("runner", ["runner=datagen"], sim=None, detector=None, mapper=None,
+                scorer=_FakeScorer(), agents={"a": _Agent(), "b": _Agent()},
+                output_dir="unused", splits={"train": 1}, **{"agent_cycle": None, **kw})
 
 
 # -- label sampling ------------------------------------------------------------------------------
@@ -71,7 +69,7 @@ def test_label_cells_are_uniform_draws_plus_cells_near_promising_voxels():
     assert 15 <= n_near <= 35 and 20 <= len(cand) <= 35
     again = dg.label_candidates(grid, np.random.default_rng(0))
     assert np.array_equal(cand, again)  # the episode seed fixes the labels
-    lattice = _datagen(label_cells=None, label_stride=4).label_candidates(
+    lattice = _datagen(label_cells=None, label_stride=4, promising_cells=0).label_candidates(
         grid, np.random.default_rng(0))
     assert len(lattice) == pytest.approx(len(nav) / 16, rel=0.2)
 
@@ -137,9 +135,9 @@ def test_decision_loss_trains_the_ranking():
 
 
 def test_system_logs_regret_and_validates_its_loss_settings():
-    net = PoloUNet(base_channels=4, depth=2)
+    net = make("model", ["+model=unet"], base_channels=4, depth=2)
     sysm = PoloNetSystem(net=net, model_kwargs=net.config, label_scale=[1.0, 1.0],
-                         exploit_weight=5.0, rank_weight=0.1)
+                         **{**system_kwargs(), "exploit_weight": 5.0, "rank_weight": 0.1})
     logged = {}
     sysm.log = lambda k, v, **kw: logged.__setitem__(k, float(v))
     y, m, cost = _pairs(b=2, s=16)
@@ -151,7 +149,8 @@ def test_system_logs_regret_and_validates_its_loss_settings():
     assert 0 <= logged["val/regret"] <= 1
     for bad in ({"rank_weight": -1}, {"tau": 0}, {"betas": []}):
         with pytest.raises(ConfigError):
-            PoloNetSystem(net=net, model_kwargs=net.config, label_scale=[1.0, 1.0], **bad)
+            PoloNetSystem(net=net, model_kwargs=net.config, label_scale=[1.0, 1.0],
+                          **{**system_kwargs(), **bad})
 
 
 # -- precision -------------------------------------------------------------------------------------
@@ -170,26 +169,28 @@ def test_precision_auto_follows_the_hardware_and_rejects_unknown_values(monkeypa
 
 def test_scorer_bf16_matches_fp32_within_bf16_rounding(tmp_path):
     from polo.learning.checkpoint import save_checkpoint
-    from polo.learning.scorer import PoloNetScorer
 
     torch.manual_seed(0)
-    net = PoloUNet(base_channels=4, depth=2)
+    net = make("model", ["+model=unet"], base_channels=4, depth=2)
     path = save_checkpoint(tmp_path / "n.pt", net=net, model_kwargs=net.config,
                            label_scale=[1.0, 1.0])
     x = np.random.default_rng(0).uniform(-1, 1, (15, 32, 32)).astype(np.float32)
-    a = PoloNetScorer(checkpoint=str(path), precision="fp32").predict(x)
-    b = PoloNetScorer(checkpoint=str(path), precision="bf16").predict(x)
+
+    def scorer(prec: str):  # scorer=polonet at this precision, torch's threads left alone
+        return make("scorer", ["+scorer=polonet"], checkpoint=str(path), num_threads=None,
+                    precision=prec)
+
+    a, b = scorer("fp32").predict(x), scorer("bf16").predict(x)
     assert a.dtype == b.dtype == torch.float32 and not torch.equal(a, b)
     assert float((a - b).abs().max()) < 0.05 * float(a.abs().max()) + 1e-3
     with pytest.raises(ConfigError, match="scorer.precision"):
-        PoloNetScorer(checkpoint=str(path), precision="half")
+        scorer("half")
 
 
 # -- evaluation summary ------------------------------------------------------------------------
 def test_eval_writes_metrics_with_median_regret_and_the_polo_r_reference(tmp_path):
     from polo.learning.checkpoint import save_checkpoint
     from polo.learning.shards import write_shard
-    from runners.eval_polonet import EvalPolonetRunner
 
     rng = np.random.default_rng(0)
     s, pairs = 32, []
@@ -208,13 +209,13 @@ def test_eval_writes_metrics_with_median_regret_and_the_polo_r_reference(tmp_pat
     write_shard(split / "shard-000-00000.npz", pairs)
     (split / "index.json").write_text(json.dumps(
         {"shards": [{"file": "shard-000-00000.npz", "pairs": 6, "episodes": [], "houses": []}]}))
-    net = PoloUNet(base_channels=4, depth=2)
+    net = make("model", ["+model=unet"], base_channels=4, depth=2)
     ckpt = save_checkpoint(tmp_path / "n.pt", net=net, model_kwargs=net.config,
                            label_scale=[10.0, 10.0], info={"train_pairs": 123})
     out = tmp_path / "docs" / "metrics.json"
-    res = EvalPolonetRunner(data_dir=str(tmp_path / "data"), output_dir=str(tmp_path / "ev"),
-                            checkpoints={"polonet": str(ckpt)}, sample_candidates=20,
-                            metrics_path=str(out), precision="fp32").run()
+    res = make("runner", ["runner=eval_polonet"], data_dir=str(tmp_path / "data"),
+               output_dir=str(tmp_path / "ev"), checkpoints={"polonet": str(ckpt)},
+               sample_candidates=20, metrics_path=str(out), precision="fp32").run()
     m = json.loads(out.read_text())
     assert m["test_pairs"] == 6 and m["train_pairs"] == 123
     assert set(m["regret_median"]) == {"polonet", "polo_r_20", "random"}

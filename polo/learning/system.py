@@ -20,12 +20,46 @@ exact`` per beta; checkpoints are selected by the mean regret over ``betas`` (``
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import lightning as L
 import torch
 from torch import nn
 
-from polo.errors import ConfigError, check_range
+from polo.errors import ConfigError, build_params, check_range
+
+
+@dataclass(frozen=True)
+class LossParams:
+    """The training loss and the validation regret (``runner=train`` sets every field).
+
+    Args:
+        exploit_weight: L1 weight of the exploitation channel (the exploration channel's is 1).
+        rank_weight: weight of the listwise decision loss (0 = L1 only).
+        betas, lambda_, tau: the decision loss's and validation regret's betas, path-cost decay
+            (1/m, as ``agent.lambda_``) and softmax temperature (relative score units).
+    """
+
+    exploit_weight: float
+    rank_weight: float
+    betas: list[float]
+    lambda_: float
+    tau: float
+
+    def __post_init__(self) -> None:
+        k = "runner."
+        check_range(k + "exploit_weight", self.exploit_weight, 0)
+        check_range(k + "rank_weight", self.rank_weight, 0)
+        check_range(k + "lambda_", self.lambda_, 0)
+        check_range(k + "tau", self.tau, 0, lo_open=True)
+        betas = [float(b) for b in self.betas]
+        if not betas:
+            raise ConfigError(k + "betas", "need at least one beta")
+        for b in betas:
+            check_range(k + "betas", b, 0)
+        for name in ("exploit_weight", "rank_weight", "lambda_", "tau"):
+            object.__setattr__(self, name, float(getattr(self, name)))
+        object.__setattr__(self, "betas", betas)
 
 
 def masked_l1(pred: torch.Tensor, label: torch.Tensor, mask: torch.Tensor
@@ -90,35 +124,23 @@ class PoloNetSystem(L.LightningModule):
         lr, weight_decay: AdamW.
         warmup_steps: linear warm-up, then cosine decay to ``lr * min_lr_ratio`` by
             ``total_steps`` (0: constant learning rate after warm-up).
-        exploit_weight: L1 weight of the exploitation channel (the exploration channel's is 1).
-        rank_weight: weight of the listwise decision loss (0 = L1 only).
-        betas, lambda_, tau: the decision loss's and validation regret's betas, path-cost decay
-            (1/m, as ``agent.lambda_``) and softmax temperature (relative score units).
+        loss: every field of :class:`LossParams` (checked there).
     """
 
     def __init__(self, *, net: nn.Module, model_kwargs: dict, label_scale: list[float],
-                 lr: float = 2e-3, weight_decay: float = 1e-4, warmup_steps: int = 50,
-                 total_steps: int = 0, min_lr_ratio: float = 0.05, exploit_weight: float = 1.0,
-                 rank_weight: float = 0.0, betas=(1.0, 3.0, 5.0), lambda_: float = 0.1,
-                 tau: float = 0.05):
+                 lr: float, weight_decay: float, warmup_steps: int, total_steps: int,
+                 min_lr_ratio: float = 0.05, **loss):
         super().__init__()
         check_range("system.lr", lr, 0, lo_open=True)
         check_range("system.weight_decay", weight_decay, 0)
         check_range("system.warmup_steps", warmup_steps, 0)
         check_range("system.total_steps", total_steps, 0)
-        check_range("runner.exploit_weight", exploit_weight, 0)
-        check_range("runner.rank_weight", rank_weight, 0)
-        check_range("runner.lambda_", lambda_, 0)
-        check_range("runner.tau", tau, 0, lo_open=True)
-        betas = [float(b) for b in betas]
-        if not betas:
-            raise ConfigError("runner.betas", "need at least one beta")
-        for b in betas:
-            check_range("runner.betas", b, 0)
+        self.loss = build_params(LossParams, loss, "runner")
         self.save_hyperparameters(ignore=["net"])
         self.net = net
         self.register_buffer("label_scale", torch.tensor(label_scale, dtype=torch.float32))
-        self.register_buffer("channel_weight", torch.tensor([1.0, float(exploit_weight)]))
+        self.register_buffer("channel_weight",
+                             torch.tensor([1.0, self.loss.exploit_weight]))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.net(x)
@@ -129,7 +151,7 @@ class PoloNetSystem(L.LightningModule):
         mae, per_channel = masked_l1(pred, y, m)
         w = self.channel_weight
         l1 = (per_channel * w).sum() / w.sum()
-        hp = self.hparams
+        hp = self.loss
         need_rank = hp.rank_weight > 0 or stage != "train"
         rank, regrets = (decision_terms(pred, y, m, cost, label_scale=self.label_scale,
                                         betas=hp.betas, lambda_=hp.lambda_, tau=hp.tau)
