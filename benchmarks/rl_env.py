@@ -41,8 +41,10 @@ def bench_single(sim_cfg, det_cfg, steps: int, max_steps: int) -> float:
     import numpy as np
 
     from polo.rl.env import ObjectNavEnv
+    from polo.testing import env_params
 
-    env = ObjectNavEnv(sim=sim_cfg, detector=det_cfg, episodes=4, max_steps=max_steps)
+    env = ObjectNavEnv(sim=sim_cfg, detector=det_cfg,
+                       **env_params(episodes=4, max_steps=max_steps))
     rng = np.random.default_rng(0)
     env.reset(seed=0)
     env.step(1)  # warm-up (first render, caches)
@@ -60,9 +62,10 @@ def bench_vec(sim_cfg, det_cfg, steps: int, max_steps: int, n_envs: int) -> floa
     import numpy as np
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
+    from polo.testing import env_params
     from runners.train_rl import EnvFactory
 
-    kwargs = {"episodes": 4, "max_steps": max_steps}
+    kwargs = env_params(episodes=4, max_steps=max_steps)
     vec = SubprocVecEnv(
         [EnvFactory(sim_cfg, det_cfg, kwargs) for _ in range(n_envs)], start_method="forkserver"
     )

@@ -84,3 +84,12 @@ def system_kwargs(overrides=()) -> dict:
     keys = ["lr", "weight_decay", "warmup_steps", *(f.name for f in fields(LossParams))]
     return {**{k: runner[k] for k in keys}, "total_steps": 0}
 
+
+def env_params(**overrides) -> dict:
+    """:class:`polo.rl.env.EnvParams` as ``runner=train_rl`` sets them, some replaced."""
+    from dataclasses import fields
+
+    from polo.rl.env import EnvParams
+
+    runner = config_node("runner", ["runner=train_rl"])
+    return {**{f.name: runner[f.name] for f in fields(EnvParams)}, **overrides}

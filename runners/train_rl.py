@@ -19,16 +19,46 @@ import os
 import re
 import time
 from collections.abc import Mapping
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from polo.errors import ConfigError, check_choice, check_int, check_range
+from polo.errors import ConfigError, build_params, check_choice, check_int, check_range
+from polo.rl.env import EnvParams
+from polo.rl.obs import ObsSpec
 
 log = logging.getLogger(__name__)
 
 CHECKPOINT_RE = re.compile(r"^ppo_(\d+)\.zip$")
+
+
+@dataclass(frozen=True)
+class PPOParams:
+    """PPO's hyperparameters under stable-baselines3's names (``PPO(**asdict(params))``);
+    ``runner=train_rl`` sets every field."""
+
+    learning_rate: float
+    n_steps: int
+    batch_size: int
+    n_epochs: int
+    gamma: float
+    gae_lambda: float
+    clip_range: float
+    ent_coef: float
+    vf_coef: float
+    max_grad_norm: float
+
+    def __post_init__(self) -> None:
+        for name, lo in (("n_steps", 2), ("batch_size", 2), ("n_epochs", 1)):
+            object.__setattr__(self, name, check_int(f"runner.{name}", getattr(self, name), lo))
+        for name, lo, hi, lo_open in (("learning_rate", 0, None, True), ("gamma", 0, 1, False),
+                                      ("gae_lambda", 0, 1, False), ("clip_range", 0, None, True),
+                                      ("ent_coef", 0, None, False), ("vf_coef", 0, None, False),
+                                      ("max_grad_norm", 0, None, True)):
+            check_range(f"runner.{name}", getattr(self, name), lo, hi, lo_open=lo_open)
+            object.__setattr__(self, name, float(getattr(self, name)))
 
 
 def _plain(node: Any) -> Any:
@@ -181,11 +211,7 @@ class TrainRLRunner:
         total_timesteps: environment steps to train for, over all workers.
         n_envs: parallel environments; ``vec_env`` "subproc" runs each in its own process
             (``start_method`` forkserver/spawn/fork), "dummy" runs them in this process.
-        split, episodes: episode pool of the environment (train split, first N episodes).
-        max_steps, success_reward, slack_reward, charge_remaining_slack: environment horizon and
-            reward terms (see :class:`polo.rl.env.ObjectNavEnv`).
         obs_width, obs_height: size of the downsampled depth / goal-mask images.
-        learning_rate ... max_grad_norm: PPO hyperparameters (stable-baselines3 names).
         init_stop_bias: added to the initial STOP logit; with a uniform initial policy a quarter
             of all actions would end the episode, and the agent would hardly ever move far
             enough to learn from the geodesic reward.
@@ -198,6 +224,9 @@ class TrainRLRunner:
         seed: seeds PPO, the environments' episode order and the detector noise.
         device: torch device of the PPO update; torch_threads: threads per process.
         config: the resolved run config (set by ``run.py``), stored in ``train_config.json``.
+        params: the environment's episode pool and reward (every field of
+            :class:`polo.rl.env.EnvParams`) and PPO's hyperparameters (every field of
+            :class:`PPOParams`), each checked once by its dataclass.
     """
 
     def __init__(
@@ -206,72 +235,41 @@ class TrainRLRunner:
         sim: Any,
         detector: Any,
         output_dir: str,
-        total_timesteps: int = 100_000,
-        n_envs: int = 2,
-        vec_env: str = "subproc",
-        start_method: str = "forkserver",
-        split: str = "train",
-        episodes: int | None = 200,
-        max_steps: int = 500,
-        success_reward: float = 2.5,
-        slack_reward: float = 0.01,
-        charge_remaining_slack: bool = True,
-        obs_width: int = 24,
-        obs_height: int = 32,
-        learning_rate: float = 3e-4,
-        n_steps: int = 256,
-        batch_size: int = 128,
-        n_epochs: int = 4,
-        gamma: float = 0.99,
-        gae_lambda: float = 0.95,
-        clip_range: float = 0.2,
-        ent_coef: float = 0.01,
-        vf_coef: float = 0.5,
-        max_grad_norm: float = 0.5,
-        init_stop_bias: float = -3.0,
-        resume: bool = True,
-        checkpoint_every: int = 10_000,
-        keep_checkpoints: int = 3,
-        max_wall_s: float | None = None,
-        logger: Any = None,
-        progress: bool = True,
-        seed: int = 0,
-        device: str = "cpu",
-        torch_threads: int = 1,
+        total_timesteps: int,
+        n_envs: int,
+        vec_env: str,
+        start_method: str,
+        obs_width: int,
+        obs_height: int,
+        init_stop_bias: float,
+        resume: bool,
+        checkpoint_every: int,
+        keep_checkpoints: int,
+        max_wall_s: float | None,
+        logger: Any,
+        progress: bool,
+        seed: int,
+        device: str,
+        torch_threads: int,
         config: dict | None = None,
+        **params: Any,
     ):
-        check_range("runner.total_timesteps", total_timesteps, 1)
-        check_range("runner.n_envs", n_envs, 1)
+        env = {k: params.pop(k) for k in [f.name for f in fields(EnvParams)] if k in params}
+        self.env_params = build_params(EnvParams, env, "runner")
+        self.ppo = build_params(PPOParams, params, "runner")
+        check_int("runner.total_timesteps", total_timesteps, 1)
+        check_int("runner.n_envs", n_envs, 1)
         check_choice("runner.vec_env", vec_env, ("subproc", "dummy"))
         check_choice("runner.start_method", start_method, ("forkserver", "spawn", "fork"))
-        check_choice("runner.split", split, ("train", "val", "test"))
-        if episodes is not None:
-            episodes = check_int("runner.episodes", episodes, 1)
-        max_steps = check_int("runner.max_steps", max_steps, 1)
-        check_range("runner.success_reward", success_reward, 0)
-        check_range("runner.slack_reward", slack_reward, 0)
-        check_range("runner.obs_width", obs_width, 1)
-        check_range("runner.obs_height", obs_height, 1)
-        check_range("runner.learning_rate", learning_rate, 0, lo_open=True)
-        check_range("runner.n_steps", n_steps, 2)
-        check_range("runner.batch_size", batch_size, 2)
-        if batch_size > n_steps * n_envs:
-            raise ConfigError(
-                "runner.batch_size", f"{batch_size} exceeds n_steps * n_envs = {n_steps * n_envs}"
-            )
-        check_range("runner.n_epochs", n_epochs, 1)
-        check_range("runner.gamma", gamma, 0, 1)
-        check_range("runner.gae_lambda", gae_lambda, 0, 1)
-        check_range("runner.clip_range", clip_range, 0, lo_open=True)
-        check_range("runner.ent_coef", ent_coef, 0)
-        check_range("runner.vf_coef", vf_coef, 0)
-        check_range("runner.max_grad_norm", max_grad_norm, 0, lo_open=True)
+        if self.ppo.batch_size > self.ppo.n_steps * n_envs:
+            raise ConfigError("runner.batch_size", f"{self.ppo.batch_size} exceeds n_steps * "
+                              f"n_envs = {self.ppo.n_steps * n_envs}")
         check_range("runner.init_stop_bias", init_stop_bias, -20, 20)
-        check_range("runner.checkpoint_every", checkpoint_every, 1)
-        check_range("runner.keep_checkpoints", keep_checkpoints, 1)
+        check_int("runner.checkpoint_every", checkpoint_every, 1)
+        check_int("runner.keep_checkpoints", keep_checkpoints, 1)
         if max_wall_s is not None:
             check_range("runner.max_wall_s", max_wall_s, 0, lo_open=True)
-        check_range("runner.torch_threads", torch_threads, 1)
+        check_int("runner.torch_threads", torch_threads, 1)
 
         self.sim, self.detector = _plain(sim), _plain(detector)
         for key, node in (("runner.sim", self.sim), ("runner.detector", self.detector)):
@@ -286,28 +284,8 @@ class TrainRLRunner:
         self.output_dir = Path(output_dir)
         self.total_timesteps, self.n_envs = int(total_timesteps), int(n_envs)
         self.vec_env, self.start_method = vec_env, start_method
-        self.env_kwargs = {
-            "split": split,
-            "episodes": episodes,
-            "max_steps": int(max_steps),
-            "success_reward": float(success_reward),
-            "slack_reward": float(slack_reward),
-            "charge_remaining_slack": bool(charge_remaining_slack),
-            "seed": int(seed),
-        }
-        self.obs_width, self.obs_height = int(obs_width), int(obs_height)
-        self.ppo_kwargs = {
-            "learning_rate": float(learning_rate),
-            "n_steps": int(n_steps),
-            "batch_size": int(batch_size),
-            "n_epochs": int(n_epochs),
-            "gamma": float(gamma),
-            "gae_lambda": float(gae_lambda),
-            "clip_range": float(clip_range),
-            "ent_coef": float(ent_coef),
-            "vf_coef": float(vf_coef),
-            "max_grad_norm": float(max_grad_norm),
-        }
+        self.obs_spec = ObsSpec(width=int(obs_width), height=int(obs_height),
+                                max_depth=self._max_depth(), max_steps=self.env_params.max_steps)
         self.init_stop_bias = float(init_stop_bias)
         self.resume = bool(resume)
         self.checkpoint_every, self.keep_checkpoints = int(checkpoint_every), int(keep_checkpoints)
@@ -386,20 +364,10 @@ class TrainRLRunner:
         return row
 
     # -- main --------------------------------------------------------------------------------
-    def _obs_spec(self, max_depth: float):
-        from polo.rl.obs import ObsSpec
-
-        return ObsSpec(
-            width=self.obs_width,
-            height=self.obs_height,
-            max_depth=max_depth,
-            max_steps=self.env_kwargs["max_steps"],
-        )
-
     def _make_vec_env(self, obs_spec):
         from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-        kwargs = {**self.env_kwargs, "obs_spec": obs_spec.to_dict()}
+        kwargs = {**asdict(self.env_params), "seed": self.seed, "obs_spec": obs_spec.to_dict()}
         fns = [
             EnvFactory(self.sim, self.detector, kwargs, self.torch_threads)
             for _ in range(self.n_envs)
@@ -443,7 +411,7 @@ class TrainRLRunner:
                 output_dir=str(self.output_dir),
                 group="train_rl",
             )
-        obs_spec = self._obs_spec(self._max_depth())
+        obs_spec = self.obs_spec
         vec = self._make_vec_env(obs_spec)
         exit_code = 0
         model = None
@@ -467,7 +435,7 @@ class TrainRLRunner:
                     seed=self.seed,
                     device=self.device,
                     verbose=0,
-                    **self.ppo_kwargs,
+                    **asdict(self.ppo),
                 )
                 setattr(model, SPEC_ATTRIBUTE, obs_spec.to_dict())
                 with torch.no_grad():
@@ -525,4 +493,5 @@ class TrainRLRunner:
                 self.logger.finish(exit_code)
 
 
-__all__ = ["EnvFactory", "TrainRLRunner", "latest_checkpoint", "plot_training_curve"]
+__all__ = ["EnvFactory", "PPOParams", "TrainRLRunner", "latest_checkpoint",
+           "plot_training_curve"]

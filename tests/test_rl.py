@@ -13,6 +13,7 @@ import pytest
 
 from polo.errors import CheckpointError, ConfigError
 from polo.rl.obs import DEFAULT_GOAL_CATEGORIES, ObsSpec, build_observation, downsample
+from polo.testing import env_params, make
 from polo.types import Action, Detection, Observation, Percept, Pose, Task
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -24,6 +25,11 @@ if not (ROOT / "conf" / "sim" / "mujoco_house.yaml").exists():
     pytest.skip("conf/sim/mujoco_house.yaml not available yet", allow_module_level=True)
 
 SMALL_ENV = {"episodes": 2, "max_steps": 30}
+
+
+def train_rl(**kw):
+    """The runner of ``runner=train_rl`` with ``kw`` replaced."""
+    return make("runner", ["runner=train_rl"], **kw)
 
 
 @pytest.fixture(scope="module")
@@ -47,7 +53,7 @@ def configs():
 def env(configs):
     from polo.rl.env import ObjectNavEnv
 
-    e = ObjectNavEnv(sim=configs[0], detector=configs[1], **SMALL_ENV)
+    e = ObjectNavEnv(sim=configs[0], detector=configs[1], **env_params(**SMALL_ENV))
     yield e
     e.close()
 
@@ -90,7 +96,8 @@ def test_registered_id_builds_from_configs(configs):
 
     import polo.rl  # noqa: F401 - registers the id
 
-    e = gym.make("polo/ObjectNav-v0", sim=configs[0], detector=configs[1], **SMALL_ENV)
+    e = gym.make("polo/ObjectNav-v0", sim=configs[0], detector=configs[1],
+                 **env_params(**SMALL_ENV))
     obs, info = e.reset(seed=3)
     assert e.observation_space.contains(obs) and info["distance_to_goal"] >= 3.0 - 0.1
     e.close()
@@ -138,7 +145,8 @@ def _oracle_walk(env, limit: int = 600) -> bool:
 def test_successful_stop_earns_the_bonus(configs):
     from polo.rl.env import ObjectNavEnv
 
-    env = ObjectNavEnv(sim=configs[0], detector=configs[1], episodes=6, max_steps=2000)
+    env = ObjectNavEnv(sim=configs[0], detector=configs[1],
+                       **env_params(episodes=6, max_steps=2000))
     for ep in env.pool:
         env.reset(seed=0, options={"episode": ep})
         if _oracle_walk(env):
@@ -153,16 +161,16 @@ def test_successful_stop_earns_the_bonus(configs):
 def test_bad_env_params_name_the_key(configs):
     from polo.rl.env import ObjectNavEnv
 
-    with pytest.raises(ConfigError, match="rl.env.max_steps"):
-        ObjectNavEnv(sim=configs[0], detector=configs[1], max_steps=0)
+    with pytest.raises(ConfigError, match="runner.max_steps"):
+        ObjectNavEnv(sim=configs[0], detector=configs[1], **env_params(max_steps=0))
+    with pytest.raises(ConfigError, match="runner.slack_rewrad: unknown key"):
+        ObjectNavEnv(sim=configs[0], detector=configs[1], **env_params(slack_rewrad=0.1))
 
 
 # -- training, checkpoints, agent --------------------------------------------------------------
 @pytest.fixture(scope="module")
 def trained(configs, tmp_path_factory):
     """A few hundred PPO timesteps through the runner, two subprocess workers."""
-    from runners.train_rl import TrainRLRunner
-
     out = tmp_path_factory.mktemp("train_rl")
     kw = dict(
         sim=configs[0],
@@ -177,7 +185,7 @@ def trained(configs, tmp_path_factory):
         checkpoint_every=128,
         progress=False,
     )
-    first = TrainRLRunner(total_timesteps=256, **kw).run()
+    first = train_rl(total_timesteps=256, **kw).run()
     return out, kw, first
 
 
@@ -191,22 +199,18 @@ def test_training_runner_writes_policy_log_and_checkpoints(trained):
 
 
 def test_training_resumes_from_latest_checkpoint(trained):
-    from runners.train_rl import TrainRLRunner
-
     out, kw, _ = trained
     with pytest.raises(ConfigError, match="runner.resume"):
-        TrainRLRunner(total_timesteps=384, **{**kw, "resume": False}).run()
-    summary = TrainRLRunner(total_timesteps=384, **kw).run()
+        train_rl(total_timesteps=384, **{**kw, "resume": False}).run()
+    summary = train_rl(total_timesteps=384, **kw).run()
     assert summary["timesteps"] == 384
     rows = [json.loads(line) for line in (out / "train_log.jsonl").read_text().splitlines()]
     assert [r["timesteps"] for r in rows] == [128, 256, 384]
 
 
 def test_runner_validates_params(configs, tmp_path):
-    from runners.train_rl import TrainRLRunner
-
     with pytest.raises(ConfigError, match="runner.batch_size"):
-        TrainRLRunner(
+        train_rl(
             sim=configs[0],
             detector=configs[1],
             output_dir=str(tmp_path),
@@ -215,7 +219,7 @@ def test_runner_validates_params(configs, tmp_path):
             batch_size=64,
         )
     with pytest.raises(ConfigError, match="runner.vec_env"):
-        TrainRLRunner(
+        train_rl(
             sim=configs[0], detector=configs[1], output_dir=str(tmp_path), vec_env="threads"
         )
 
@@ -223,14 +227,15 @@ def test_runner_validates_params(configs, tmp_path):
 def test_checkpoint_round_trip_and_agent_matches_env(trained, configs):
     """The saved policy reloads with the same actions, and the agent rebuilds exactly the
     environment's observation from its percepts."""
-    from polo.agents.rl_agent import RLAgent
     from polo.rl.env import ObjectNavEnv
     from polo.rl.policy import load_policy
 
     out, _, _ = trained
     model, spec = load_policy(out / "checkpoints" / "ppo_256.zip")
-    agent = RLAgent(policy_path=str(out / "checkpoints" / "ppo_256.zip"))
-    env = ObjectNavEnv(sim=configs[0], detector=configs[1], obs_spec=spec, **SMALL_ENV)
+    agent = make("agent", ["agent=rl"], policy_path=str(out / "checkpoints" / "ppo_256.zip"),
+                 deterministic=True)
+    env = ObjectNavEnv(sim=configs[0], detector=configs[1], obs_spec=spec,
+                       **env_params(**SMALL_ENV))
     obs, _ = env.reset(seed=5)
     agent.reset(Task(env.episode.goal_category, env.episode.receptacle_category), env.sim.camera)
     for _ in range(20):
@@ -248,14 +253,13 @@ def test_checkpoint_round_trip_and_agent_matches_env(trained, configs):
 
 
 def test_missing_or_corrupt_policy_raises_checkpoint_error(tmp_path):
-    from polo.agents.rl_agent import RLAgent
 
     with pytest.raises(CheckpointError, match="not found.*runner=train_rl"):
-        RLAgent(policy_path=str(tmp_path / "nope.zip"))
+        make("agent", ["agent=rl"], policy_path=str(tmp_path / "nope.zip"))
     bad = tmp_path / "policy.zip"
     bad.write_bytes(b"PK\x03\x04 definitely not a policy")
     with pytest.raises(CheckpointError, match=r"corrupt RL policy .*policy\.zip"):
-        RLAgent(policy_path=str(bad))
+        make("agent", ["agent=rl"], policy_path=str(bad))
 
 
 def _run_py(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:

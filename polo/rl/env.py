@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
@@ -23,7 +24,7 @@ import numpy as np
 from gymnasium import spaces
 
 from polo.episode import episode_seed
-from polo.errors import ConfigError, check_choice, check_range
+from polo.errors import ConfigError, build_params, check_choice, check_int, check_range
 from polo.metrics.episode import is_success
 from polo.planning.follower import sample_field
 from polo.rl.obs import ObsSpec, build_observation, observation_space
@@ -48,12 +49,13 @@ def build_component(node: Any) -> Any:
     return node
 
 
-class ObjectNavEnv(gym.Env):
-    """ObjectNav over :class:`polo.types.Simulator` + :class:`polo.types.Detector`.
+@dataclass(frozen=True)
+class EnvParams:
+    """The episode pool and the reward of :class:`ObjectNavEnv` (``runner=train_rl`` sets every
+    field; errors name them as its keys, ``runner.<field>``).
 
     Args:
-        sim, detector: instantiated components, or their Hydra configs.
-        split: episode split to draw from (train by default; val/test are for evaluation).
+        split: episode split to draw from (train; val/test are for evaluation).
         episodes: size of the episode pool (the first ``episodes`` of the split; None = all).
         max_steps: truncation horizon (shorter than evaluation's 1250 for training).
         success_reward: bonus for STOP inside the success region.
@@ -62,8 +64,35 @@ class ObjectNavEnv(gym.Env):
             (``slack_reward * (max_steps - steps)``), so ending an episode is never a way to
             dodge the per-step penalty. Without it short PPO runs collapse to STOP at step 1,
             the best a policy that cannot yet find the goal can do under habitat's reward.
+    """
+
+    split: str
+    episodes: int | None
+    max_steps: int
+    success_reward: float
+    slack_reward: float
+    charge_remaining_slack: bool
+
+    def __post_init__(self) -> None:
+        k = "runner."
+        check_choice(k + "split", self.split, ("train", "val", "test"))
+        if self.episodes is not None:
+            object.__setattr__(self, "episodes", check_int(k + "episodes", self.episodes, 1))
+        object.__setattr__(self, "max_steps", check_int(k + "max_steps", self.max_steps, 1))
+        for name in ("success_reward", "slack_reward"):
+            check_range(k + name, getattr(self, name), 0)
+            object.__setattr__(self, name, float(getattr(self, name)))
+        object.__setattr__(self, "charge_remaining_slack", bool(self.charge_remaining_slack))
+
+
+class ObjectNavEnv(gym.Env):
+    """ObjectNav over :class:`polo.types.Simulator` + :class:`polo.types.Detector`.
+
+    Args:
+        sim, detector: instantiated components, or their Hydra configs.
         obs_spec: observation settings (:class:`ObsSpec` or its fields as a mapping).
         seed: salt of the per-episode detector seeds.
+        params: every field of :class:`EnvParams` (episode pool and reward).
 
     ``reset(options={"episode": spec})`` runs a given :class:`EpisodeSpec`; otherwise episodes
     are drawn from the pool in a random order that is reshuffled after every pass (seeded by
@@ -77,34 +106,23 @@ class ObjectNavEnv(gym.Env):
         *,
         sim: Any,
         detector: Any,
-        split: str = "train",
-        episodes: int | None = 100,
-        max_steps: int = 500,
-        success_reward: float = 2.5,
-        slack_reward: float = 0.01,
-        charge_remaining_slack: bool = True,
         obs_spec: ObsSpec | Mapping | None = None,
         seed: int = 0,
+        **params: Any,
     ):
-        check_choice("rl.env.split", split, ("train", "val", "test"))
-        if episodes is not None:
-            check_range("rl.env.episodes", episodes, 1)
-        check_range("rl.env.max_steps", max_steps, 1)
-        check_range("rl.env.success_reward", success_reward, 0)
-        check_range("rl.env.slack_reward", slack_reward, 0)
+        p = self.params = build_params(EnvParams, params, "runner")
         self.sim = build_component(sim)
         self.detector = build_component(detector)
         if self.sim is None or self.detector is None:
             raise ConfigError("rl.env", "needs a simulator and a detector")
         if obs_spec is None:
-            obs_spec = ObsSpec(max_depth=float(self.sim.camera.max_depth), max_steps=max_steps)
+            obs_spec = ObsSpec(max_depth=float(self.sim.camera.max_depth), max_steps=p.max_steps)
         elif isinstance(obs_spec, Mapping):
             obs_spec = ObsSpec.from_dict(dict(obs_spec))
         self.spec_obs: ObsSpec = obs_spec
-        self.split, self.n_episodes = split, episodes
-        self.max_steps = int(max_steps)
-        self.success_reward, self.slack_reward = float(success_reward), float(slack_reward)
-        self.charge_remaining_slack = bool(charge_remaining_slack)
+        self.split, self.n_episodes, self.max_steps = p.split, p.episodes, p.max_steps
+        self.success_reward, self.slack_reward = p.success_reward, p.slack_reward
+        self.charge_remaining_slack = p.charge_remaining_slack
         self.seed_salt = int(seed)
 
         self.observation_space = observation_space(self.spec_obs)
@@ -126,7 +144,7 @@ class ObjectNavEnv(gym.Env):
         if self._pool is None:
             self._pool = list(self.sim.episodes(self.split, self.n_episodes))
             if not self._pool:
-                raise ConfigError("rl.env.split", f"the simulator has no {self.split!r} episodes")
+                raise ConfigError("runner.split", f"the simulator has no {self.split!r} episodes")
         return self._pool
 
     def _next_episode(self) -> EpisodeSpec:
@@ -226,7 +244,8 @@ class ObjectNavEnv(gym.Env):
 
 def make_env(sim_cfg: Any, detector_cfg: Any, **kwargs: Any) -> ObjectNavEnv:
     """An :class:`ObjectNavEnv` whose simulator and detector are built from their Hydra configs
-    (``cfg.sim``, ``cfg.detector``), i.e. exactly the evaluation components."""
+    (``cfg.sim``, ``cfg.detector``), i.e. exactly the evaluation components; ``kwargs`` as for
+    :class:`ObjectNavEnv` (every :class:`EnvParams` field among them)."""
     return ObjectNavEnv(sim=sim_cfg, detector=detector_cfg, **kwargs)
 
 
