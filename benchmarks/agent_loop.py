@@ -163,17 +163,18 @@ def build(agent: str, detector: str, tmp: str):
 
     cfg = compose_config([f"agent={agent}", f"detector={detector}"], tmp)
     return (instantiate(cfg.sim), instantiate(cfg.detector), instantiate(cfg.mapper),
-            instantiate(cfg.agent))
+            instantiate(cfg.agent), float(cfg.runner.checked_distance))
 
 
 def measure_agent(name: str, args, tmp: str) -> dict:
     """Steps/s and ms per step by component (wall and CPU) of ``name`` on the val episodes."""
     from polo.episode import run_episode
 
-    sim, det, mapper, agent = build(name, args.detector, tmp)
+    sim, det, mapper, agent, checked = build(name, args.detector, tmp)
     eps = sim.episodes("val", args.episodes + 1)
     # warm-up episode: numba caches, house compile, first GL context
-    run_episode(sim=sim, detector=det, mapper=mapper, agent=agent, episode=eps[-1], max_steps=20)
+    run_episode(sim=sim, detector=det, mapper=mapper, agent=agent, episode=eps[-1], max_steps=20,
+                checked_distance=checked)
     bucket: dict = defaultdict(float)
     cpu: dict = defaultdict(float)
     timed(sim, "step", bucket, cpu)
@@ -189,7 +190,7 @@ def measure_agent(name: str, args, tmp: str) -> dict:
             prof.enable()
         c0 = time.process_time()
         res = run_episode(sim=sim, detector=timed_det, mapper=mapper, agent=agent, episode=ep,
-                          max_steps=args.max_steps or None)
+                          max_steps=args.max_steps or None, checked_distance=checked)
         c1 = time.process_time()
         if prof is not None:
             prof.disable()

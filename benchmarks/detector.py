@@ -25,6 +25,8 @@ import numpy as np  # noqa: E402
 
 from polo.mapping.synthetic import BoxScene  # noqa: E402
 from polo.perception.detector import DeticLikeDetector  # noqa: E402
+from polo.testing import camera as default_camera  # noqa: E402
+from polo.testing import make  # noqa: E402
 from polo.types import CameraSpec, Pose  # noqa: E402
 
 # typical sizes (x, y, z) in metres
@@ -76,8 +78,8 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--trials", type=int, default=60)
     args = ap.parse_args()
-    camera = CameraSpec()
-    det = DeticLikeDetector(false_positive_rate=0.0, recp_false_positive_rate=0.0)
+    camera = default_camera()
+    det = make("detector", false_positive_rate=0.0, recp_false_positive_rate=0.0)
     t0 = time.perf_counter()
     table = rates(args.trials, det, camera)
     wall = time.perf_counter() - t0

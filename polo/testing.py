@@ -1,12 +1,19 @@
-"""Compose the project's real Hydra config outside ``run.py`` (tests, benchmarks, notebooks)."""
+"""Compose the project's real Hydra config outside ``run.py`` (tests, benchmarks, notebooks).
+
+The YAML under ``conf/`` owns every value it sets, so code outside a Hydra run builds components
+from it as well: ``make("mapper")`` is the mapper of a plain run, ``make("agent.scorer",
+["agent=polo_r"], num_candidates=20)`` the POLo-R scorer with one value replaced.
+"""
 
 from __future__ import annotations
 
+import copy
+import functools
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from omegaconf import DictConfig, open_dict
+from omegaconf import DictConfig, OmegaConf, open_dict
 
 CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
 
@@ -37,12 +44,74 @@ def compose_config(overrides=(), output_dir: str | Path | None = None) -> DictCo
     return cfg
 
 
+@functools.cache
+def _resolved(node: str, overrides: tuple[str, ...]):
+    from hydra.core.hydra_config import HydraConfig
+
+    before = HydraConfig.instance().cfg  # leave the caller's Hydra runtime as it was
+    try:
+        cfg = compose_config(overrides)
+        if OmegaConf.select(cfg, node, default=None) is None:
+            raise KeyError(f"the config composed for {list(overrides)} has no node {node!r}")
+        return OmegaConf.to_container(OmegaConf.select(cfg, node), resolve=True)
+    finally:
+        HydraConfig.instance().cfg = before
+
+
+def config_node(node: str, overrides=()):
+    """The resolved node ``node`` (dotted path, e.g. ``"agent.scorer"``) of the config composed
+    for ``overrides``, as plain containers (a fresh copy; compositions are cached)."""
+    return copy.deepcopy(_resolved(node, tuple(overrides)))
+
+
+def make(node: str, overrides=(), **kwargs):
+    """Instantiate ``node`` of the config composed for ``overrides`` as a Hydra run does, with
+    ``kwargs`` replacing whole values of its keys (objects allowed). The target is called
+    directly, so its errors (``ConfigError`` ...) arrive unwrapped."""
+    from hydra.utils import get_object, instantiate
+
+    cfg = config_node(node, overrides)
+    if not isinstance(cfg, dict) or "_target_" not in cfg:
+        raise ValueError(f"config node {node!r} has no _target_")
+    target = get_object(cfg.pop("_target_"))
+    recursive = cfg.pop("_recursive_", True)
+    cfg.pop("_convert_", None)
+    params = {k: instantiate(v, _convert_="partial")
+              if recursive and isinstance(v, (dict, list)) else v
+              for k, v in cfg.items() if k not in kwargs}
+    return target(**params, **kwargs)
+
+
+def system_kwargs(overrides=()) -> dict:
+    """The optimiser and loss keywords ``runner=train`` gives :class:`PoloNetSystem` (all but
+    ``net``, ``model_kwargs``, ``label_scale``; ``total_steps`` 0: no decay)."""
+    from dataclasses import fields
+
+    from polo.learning.system import LossParams
+
+    runner = config_node("runner", ["runner=train", *overrides])
+    keys = ["lr", "weight_decay", "warmup_steps", *(f.name for f in fields(LossParams))]
+    return {**{k: runner[k] for k in keys}, "total_steps": 0}
+
+
+def env_params(**overrides) -> dict:
+    """:class:`polo.rl.env.EnvParams` as ``runner=train_rl`` sets them, some replaced."""
+    from dataclasses import fields
+
+    from polo.rl.env import EnvParams
+
+    runner = config_node("runner", ["runner=train_rl"])
+    return {**{f.name: runner[f.name] for f in fields(EnvParams)}, **overrides}
+
+
 def make_sim(overrides: Sequence[str] = (), **kwargs: Any) -> Any:
     """The simulator ``cfg.sim`` of the composed config for ``overrides`` (command-line style,
     e.g. ``["sim.min_rooms=3"]``), with ``kwargs`` replacing its keys as constructor arguments
-    (e.g. ``backend="raycast"``, ``camera=CameraSpec(width=8, height=6)``). Hydra's runtime is
-    left as it was."""
-    from hydra.utils import instantiate
+    (e.g. ``backend="raycast"``, ``camera=camera(width=8, height=6)``)."""
+    return make("sim", overrides, **kwargs)
 
-    build = instantiate(_compose(overrides, hydra_config=False).sim, _partial_=True)
-    return build(**kwargs)
+
+def camera(**kwargs: Any) -> Any:
+    """The robot camera ``sim.camera`` of the default config, with ``kwargs`` replacing fields
+    (e.g. ``camera(width=8, height=6)``)."""
+    return make("sim.camera", **kwargs)

@@ -58,16 +58,18 @@ class CameraSpec:
 
     ``width`` x ``height`` is the simulated image; ``ref_width`` x ``ref_height`` is the real camera
     (OVMM's portrait 480x640) whose resolution the detector model uses to judge angular size.
+    The values are owned by ``sim.camera`` in ``conf/sim/mujoco_house.yaml``
+    (``polo.testing.camera(**replaced)`` builds that camera outside a run).
     """
 
-    width: int = 120
-    height: int = 160
-    hfov_deg: float = 42.0
-    mount_height: float = 1.31
-    tilt_deg: float = -30.0
-    max_depth: float = 10.0
-    ref_width: int = 480
-    ref_height: int = 640
+    width: int
+    height: int
+    hfov_deg: float
+    mount_height: float
+    tilt_deg: float
+    max_depth: float
+    ref_width: int
+    ref_height: int
 
     def __post_init__(self) -> None:
         from polo.errors import check_range

@@ -16,7 +16,7 @@ from polo.sim.mjcf import HouseBuilder, box_geom
 from polo.sim.mujoco_sim import MujocoHouseSim
 from polo.sim.truth import floor_mask, house_grid, navigability
 from polo.sim.world import compile_house, disc_is_free
-from polo.testing import make_sim
+from polo.testing import camera, make_sim
 from polo.types import Action, CameraSpec, EpisodeSpec, Kind, Pose, Room
 
 SEEDS = list(range(30))
@@ -184,7 +184,7 @@ def test_geom_names_map_to_instances(test_sim: MujocoHouseSim) -> None:
 def test_depth_analytic_box_room(backend: str, gl_ok: bool) -> None:
     if backend == "egl" and not gl_ok:
         pytest.skip("no OpenGL (set MUJOCO_GL=egl)")
-    cam = CameraSpec(width=40, height=30, hfov_deg=60, tilt_deg=0.0, mount_height=0.5)
+    cam = camera(width=40, height=30, hfov_deg=60, tilt_deg=0.0, mount_height=0.5)
     sim = make_sim(backend=backend, camera=cam, raycast_threads=2)
     house, box = _box_room(sim.house_params.robot_height)
     obs = sim.reset(_box_room_episode(sim))
@@ -201,7 +201,7 @@ def test_depth_analytic_box_room(backend: str, gl_ok: bool) -> None:
     # centre column: the box occupies |y - 2| <= 0.2 at depth 1 -> pixels around the middle
     assert ids[cam.height // 2, cam.width // 2] == box
     # tilted camera: floor depth equals the analytic ray/plane intersection
-    cam2 = CameraSpec(width=40, height=30, hfov_deg=60, tilt_deg=-40.0, mount_height=1.0)
+    cam2 = camera(width=40, height=30, hfov_deg=60, tilt_deg=-40.0, mount_height=1.0)
     sim2 = make_sim(backend=backend, camera=cam2)
     pose = Pose(1.0, 1.0, math.radians(100))
     obs2 = sim2.reset(_box_room_episode(sim2, pose))
@@ -216,7 +216,7 @@ def test_depth_analytic_box_room(backend: str, gl_ok: bool) -> None:
 
 
 def test_depth_range_limit() -> None:
-    cam = CameraSpec(width=20, height=16, tilt_deg=0.0, max_depth=2.0)
+    cam = camera(width=20, height=16, tilt_deg=0.0, max_depth=2.0)
     sim = make_sim(backend="raycast", camera=cam)
     obs = sim.reset(_box_room_episode(sim, Pose(0.5, 0.6, 0.0)))
     assert np.isinf(obs.depth).any() and np.isfinite(obs.depth).any()
@@ -270,7 +270,7 @@ def test_rgb_render(gl_ok: bool) -> None:
 
 
 def test_collision_stops_at_contact() -> None:
-    sim = make_sim(backend="raycast", camera=CameraSpec(width=8, height=6))
+    sim = make_sim(backend="raycast", camera=camera(width=8, height=6))
     sim.reset(_box_room_episode(sim, Pose(1.0, 2.0, 0.0)))
     obs = sim.step(Action.MOVE_FORWARD)
     assert not obs.collided and obs.pose.x == pytest.approx(1.25)
@@ -292,7 +292,7 @@ def test_collision_stops_at_contact() -> None:
 
 
 def test_motion_matches_navigability() -> None:
-    test_sim = make_sim(backend="raycast", camera=CameraSpec(width=8, height=6))
+    test_sim = make_sim(backend="raycast", camera=camera(width=8, height=6))
     ep = test_sim.episodes("test", count=1)[0]
     test_sim.reset(ep)
     truth = test_sim.truth
