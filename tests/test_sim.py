@@ -404,11 +404,16 @@ def test_unsolvable_house_raises() -> None:
         (dict(start_clearance=0.1), "sim.start_clearance"),
         (dict(house_cache_size=0), "sim.house_cache_size"),
         (dict(seed=-3), "sim.seed"),
-        (dict(camera=dict(width=0)), "sim.camera.width"),
-        (dict(camera=dict(widht=10)), "sim.camera"),
+        (dict(camera={"width": 0}), "sim.camera.width"),
+        (dict(camera={"widht": 10}), "sim.camera"),
     ],
 )
 def test_validation_names_key(kwargs: dict, key: str) -> None:
+    if "camera" in kwargs:  # a camera given as a mapping: the config's camera with one key changed
+        from polo.testing import config_node
+
+        cam = {k: v for k, v in config_node("sim.camera").items() if k != "_target_"}
+        kwargs = {"camera": {**cam, **kwargs["camera"]}}
     with pytest.raises(ConfigError) as err:
         make_sim(**kwargs)
     assert key in str(err.value) and "\n" not in str(err.value)
