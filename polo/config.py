@@ -5,11 +5,13 @@ from __future__ import annotations
 import hashlib
 import logging
 import os
+import re
 import sys
 import traceback
 from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import InterpolationToMissingValueError, MissingMandatoryValue
 
 from polo.errors import ConfigError, PoloError
 
@@ -70,9 +72,21 @@ def _chain(exc: BaseException, limit: int = 10):
         exc = exc.__cause__ or exc.__context__
 
 
+_MISSING = re.compile(r"Missing mandatory value: ([\w.\[\]]+)")
+
+
 def _user_error(exc: BaseException) -> PoloError | None:
-    """The PoloError behind an exception, if any."""
-    return next((e for e in _chain(exc) if isinstance(e, PoloError)), None)
+    """The PoloError behind an exception, if any; a config value left at ``???`` (directly or
+    through an interpolation) counts as one."""
+    for e in _chain(exc):
+        if isinstance(e, PoloError):
+            return e
+        m = _MISSING.search(str(e)) if isinstance(e, (MissingMandatoryValue,
+                                                       InterpolationToMissingValueError)) else None
+        if m:
+            return ConfigError(m.group(1), f"has no value; set it on the command line "
+                                           f"({m.group(1)}=...)")
+    return None
 
 
 def _root(exc: BaseException) -> BaseException:
@@ -92,12 +106,12 @@ def run_from_config(cfg: DictConfig):
     from hydra.utils import instantiate
 
     multirun = HydraConfig.initialized() and HydraConfig.get().mode == RunMode.MULTIRUN
-    resolved = OmegaConf.to_container(cfg, resolve=True, throw_on_missing=False)
     try:
         missing = sorted(k for k in OmegaConf.missing_keys(cfg) if not k.startswith("hydra."))
         if missing:
             raise ConfigError(missing[0], f"has no value; set it on the command line "
                                           f"({missing[0]}=...)")
+        resolved = OmegaConf.to_container(cfg, resolve=True, throw_on_missing=False)
         runner = instantiate(cfg.runner, _convert_="partial")
         if hasattr(runner, "config"):
             runner.config = resolved  # record the resolved config with the results

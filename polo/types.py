@@ -316,7 +316,12 @@ class Scorer(Protocol):
 
     ``select_candidates`` picks the cells to score among the True cells of ``mask`` (all of them,
     or a random subset for POLo-R style scorers, drawn with ``rng``); ``sums`` returns the
-    exploration and exploitation sums of each candidate (zeros where a scorer has one sum)."""
+    exploration and exploitation sums of each candidate (zeros where a scorer has one sum). The
+    agent combines them as (explore + beta exploit) exp(-lambda d)
+    (:func:`polo.scoring.combine_sums`); ``uses_beta`` says whether the second sum can be non-zero,
+    i.e. whether beta changes this scorer's decisions (recorded with every result)."""
+
+    uses_beta: bool
 
     def select_candidates(self, mask: np.ndarray, rng: np.random.Generator) -> np.ndarray: ...
     def sums(self, grid: ScoringGrid, candidates: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
@@ -361,10 +366,13 @@ class Mapper(MapView, Protocol):
 @runtime_checkable
 class Agent(Protocol):
     """An agent. ``uses_maps``: the loop updates the mapper and passes it as ``percept.maps``.
-    ``last_info`` describes the latest decision (goal, path, score map) for recordings."""
+    ``uses_beta``: whether ``agent.beta`` changes its decisions (recorded with every result; the
+    results table shows no beta for the others). ``last_info`` describes the latest decision
+    (goal, path, score map) for recordings."""
 
     name: str
     uses_maps: bool
+    uses_beta: bool
     last_info: AgentInfo | None
 
     def reset(self, task: Task, camera: CameraSpec) -> None: ...

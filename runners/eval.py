@@ -123,6 +123,10 @@ class EvalRunner:
         if max_steps is not None:
             max_steps = check_int("runner.max_steps", max_steps, 1)
         check_range("runner.checked_distance", checked_distance, 0, lo_open=True)
+        if not isinstance(getattr(agent, "uses_beta", None), bool):
+            who = type(getattr(agent, "scorer", None) or agent).__name__
+            raise ConfigError("agent", f"{who} does not say whether beta changes its decisions: "
+                              "give it a bool uses_beta (the Agent / Scorer protocol)")
         self.sim, self.detector, self.mapper, self.agent = sim, detector, mapper, agent
         self.recorder, self.logger = recorder, logger
         self.output_dir = Path(output_dir)
@@ -225,7 +229,8 @@ class EvalRunner:
                     episode=ep, recorder=self.recorder, max_steps=self.max_steps,
                     checked_distance=self.checked_distance, seed=self.seed,
                 )
-                record = {**self.labels, **res, "code_version": code_version(),
+                record = {**self.labels, "uses_beta": self.agent.uses_beta, **res,
+                          "code_version": code_version(),
                           "code_hash": source_hash(), "config_hash": self._config_hash,
                           "finished_at": t0}
                 try:

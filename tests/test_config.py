@@ -62,6 +62,7 @@ def _run(*args, cwd=ROOT, timeout=240):
         ("sim.camera.hfov_deg=200", "sim.camera.hfov_deg"),
         ("sim.max_steps=0", "sim.max_steps"),
         ("sim.goal_categories=[cup,unicorn]", "sim.goal_categories"),
+        ("agent=base/scorer_agent", "agent.name"),  # the shared base names no agent (??? values)
     ],
 )
 def test_out_of_range_values_stop_with_one_line(override, key, tmp_path):

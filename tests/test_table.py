@@ -219,17 +219,36 @@ def test_callback_writes_table_with_paper_numbers(sweep, tmp_path):
     assert not (empty / "table.md").exists()
 
 
-def test_beta_free_agents_show_no_beta(tmp_path):
+def test_agents_that_ignore_beta_show_no_beta(tmp_path):
+    """A row's beta comes from the records' ``uses_beta`` (the agent's own); records written
+    before it was recorded fall back to the table config's legacy list."""
     s = tmp_path / "sweep"
-    _run_dir(s, "agent=max_coverage", [_ep(i, "max_coverage", 5.0) for i in range(2)])
-    _run_dir(s, "agent=polo_r", [_ep(i, "polo_r", 5.0) for i in range(2)])
-    table = build_table(s, beta_free=["max_coverage"])
+    _run_dir(s, "agent=max_coverage", [{**_ep(i, "max_coverage", 5.0), "uses_beta": False}
+                                       for i in range(2)])
+    _run_dir(s, "agent=polo_r", [{**_ep(i, "polo_r", 5.0), "uses_beta": True} for i in range(2)])
+    _run_dir(s, "agent=max_prob", [_ep(i, "max_prob", 5.0) for i in range(2)])  # legacy records
+    table = build_table(s, legacy_beta_free=["max_prob"])
     assert table.row("max_coverage", None, "detic_like") is not None
     assert table.row("polo_r", 5.0, "detic_like") is not None  # POLo keeps its beta
+    assert table.row("max_prob", None, "detic_like") is not None
+    assert build_table(s).row("max_prob", 5.0, "detic_like") is not None  # no legacy list
     md = to_markdown(table, {"names": {"max_coverage": "Max Coverage"}})
     assert re.search(r"\| Max Coverage \| - \|", md)
     paper = OmegaConf.to_container(OmegaConf.load(CONF / "table" / "paper.yaml"))
-    assert {"max_coverage", "max_prob"} <= set(paper["beta_free"])
+    assert {"max_coverage", "max_prob"} <= set(paper["legacy_beta_free"])
+
+
+def test_every_agent_says_whether_it_uses_beta():
+    """The class decides (ScorerAgent asks its scorer); an eval run refuses an agent without it."""
+    from polo.testing import make
+
+    expect = {"fbe": False, "max_coverage": False, "max_prob": False, "random": False,
+              "rl": False, "oracle": False, "polo_2d": True, "polo_r": True, "polo_exact": True,
+              "polonet": True}
+    got = {a: make("agent", [f"agent={a}"]).uses_beta for a in expect}
+    assert got == expect
+    paper = OmegaConf.to_container(OmegaConf.load(CONF / "table" / "paper.yaml"))
+    assert set(paper["legacy_beta_free"]) == {a for a, v in expect.items() if not v}
 
 
 def test_paired_differences_against_polonet_beta5(sweep):

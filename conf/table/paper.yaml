@@ -15,8 +15,10 @@ names:
   polo_exact: POLo exact (all candidates)
   random: Random
   oracle: Oracle (ground-truth path)
-# agents whose decisions ignore beta: their rows show none (the runs still record agent.beta)
-beta_free: [random, rl, fbe, max_coverage, max_prob, oracle]
+# Whether beta changes an agent's decisions is the agent's own ``uses_beta``, recorded in every
+# episode record. Records written before it was recorded (the published archives of 2026-12-16
+# and earlier) fall back to these names of agents that ignore beta; their rows show no beta.
+legacy_beta_free: [random, rl, fbe, max_coverage, max_prob, oracle]
 order: [random, rl, fbe, max_coverage, max_prob, polo_2d, polo_r, polonet, polo_exact, oracle]
 rows:
   - {agent: polonet, beta: 5.0, detector: detic_like, success: 20.3}

@@ -41,6 +41,7 @@ class MapAgent:
     """
 
     uses_maps = True
+    uses_beta = False  # FBE: nearest frontier; ScorerAgent asks its scorer
 
     def __init__(
         self,
@@ -262,6 +263,11 @@ class ScorerAgent(MapAgent):
     Max Coverage, Max Object Probability). Candidates are explored, traversable cells of the
     10 cm scoring grid around the agent; POLo-R style scorers (``scorer.select_candidates``) sample
     that many uniformly."""
+
+    @property
+    def uses_beta(self) -> bool:
+        """Whether beta changes the goal: the scorer's (its second sum can be non-zero)."""
+        return bool(self.scorer.uses_beta)
 
     def __init__(self, *, scorer, beta: float, grid_size: int, min_goal_distance: float,
                  switch_margin: float, lazy_rescore: int, **kwargs):

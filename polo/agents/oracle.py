@@ -13,6 +13,7 @@ from polo.types import Action, AgentInfo, CameraSpec, EpisodeTruth, Percept, Tas
 
 class OracleAgent:
     uses_maps = False
+    uses_beta = False
     needs_truth = True
 
     def __init__(self, *, name: str, forward_step: float, turn_deg: float):

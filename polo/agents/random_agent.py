@@ -12,6 +12,7 @@ class RandomAgent:
     """Picks MOVE_FORWARD / TURN_LEFT / TURN_RIGHT uniformly; STOPs with ``stop_probability``."""
 
     uses_maps = False
+    uses_beta = False
 
     def __init__(self, *, name: str, stop_probability: float, seed: int):
         check_range("agent.stop_probability", stop_probability, 0, 1)

@@ -28,6 +28,7 @@ class RLAgent:
     """
 
     uses_maps = False
+    uses_beta = False
 
     def __init__(
         self,

@@ -32,6 +32,7 @@ class PoloNetScorer:
     """
 
     name = "polonet"
+    uses_beta = True  # predicts both POLo sums
 
     def __init__(self, *, checkpoint: str | None, device: str, num_threads: int | None,
                  precision: str):

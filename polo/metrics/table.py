@@ -235,13 +235,21 @@ def _row_split(run: RunDir, record: dict) -> str:
     return str((run.config or {}).get("runner.split", "?"))
 
 
+def uses_beta(record: dict, legacy_beta_free=()) -> bool:
+    """Whether beta changed the decisions of the agent that wrote ``record``: the agent's own
+    ``uses_beta``, which every record carries. Records written before it was recorded fall back to
+    ``legacy_beta_free``, the names of the agents known to ignore beta."""
+    if "uses_beta" in record:
+        return bool(record["uses_beta"])
+    return str(record.get("agent", "?")) not in set(legacy_beta_free)
+
+
 def build_table(sweep_dir: str | Path, *, exclude: str | Path | None = None,
-                beta_free: tuple[str, ...] | list[str] = (),
+                legacy_beta_free: tuple[str, ...] | list[str] = (),
                 accept_code_change: bool = False) -> Table:
     """Group every run dir's episodes into rows (shards merged, duplicate episode ids dropped).
-    Agents in ``beta_free`` ignore beta (Max Coverage, Max Object Prob.): their rows carry none,
-    whatever ``agent.beta`` the run recorded (and it does not set their rows apart)."""
-    beta_free = set(beta_free)
+    Rows of agents that ignore beta (:func:`uses_beta`: Max Coverage, Max Object Prob., FBE, ...)
+    carry none, whatever ``agent.beta`` the run recorded (and it does not set their rows apart)."""
     sweep_dir = Path(sweep_dir)
     runs = find_run_dirs(sweep_dir, Path(exclude) if exclude else None)
     rows: dict[tuple, Row] = {}
@@ -250,10 +258,11 @@ def build_table(sweep_dir: str | Path, *, exclude: str | Path | None = None,
         wanted = set(run.requested) if run.requested is not None else None
         for rec in run.records:
             agent = str(rec.get("agent", "?"))
-            key = (agent, None if agent in beta_free else _beta(rec.get("beta")),
+            with_beta = uses_beta(rec, legacy_beta_free)
+            key = (agent, _beta(rec.get("beta")) if with_beta else None,
                    str(rec.get("detector", "?")), _row_split(run, rec))
             cfg = dict(run.config or {})
-            if agent in beta_free:
+            if not with_beta:
                 cfg.pop("agent.beta", None)
             variant = (digest(cfg, 12) if run.config is not None
                        else str(rec.get("config_hash") or ""))
@@ -325,7 +334,7 @@ def order_rows(rows: list[Row], order: list[str] | None) -> list[Row]:
 
 # -- paper numbers -------------------------------------------------------------------------------
 # the keys of the paper mapping (conf/table/paper.yaml) that the table reads
-PAPER_KEYS = ("names", "beta_free", "order", "rows", "paired_reference", "paired_pairs")
+PAPER_KEYS = ("names", "legacy_beta_free", "order", "rows", "paired_reference", "paired_pairs")
 
 
 def paper_lookup(paper: dict | None, row: Row) -> dict:
@@ -579,7 +588,7 @@ def write_table(sweep_dir: str | Path, output_dir: str | Path | None = None, *,
     paper = paper or {}
     sweep_dir = Path(sweep_dir)
     out = Path(output_dir) if output_dir else sweep_dir
-    table = build_table(sweep_dir, beta_free=list(paper.get("beta_free") or []),
+    table = build_table(sweep_dir, legacy_beta_free=list(paper.get("legacy_beta_free") or []),
                         accept_code_change=accept_code_change)
     order = list(paper.get("order") or [])
     out.mkdir(parents=True, exist_ok=True)

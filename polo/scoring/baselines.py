@@ -30,6 +30,8 @@ class GainScorer(PoloScorer):
     Visibility is POLo's (same ray set and kernel); ``beta`` is ignored. ``sums`` returns
     (gain, zeros) so the POLo-shaped API holds."""
 
+    uses_beta = False  # one sum: the unknown-voxel count
+
     def __init__(
         self,
         *,
@@ -72,6 +74,8 @@ class MaxProbScorer:
         reach: horizontal radius in metres.
         num_candidates: as for PoloScorer (None = every candidate passed).
     """
+
+    uses_beta = False  # one sum: the reach max
 
     def __init__(self, *, reach: float, num_candidates: int | None) -> None:
         check_range("scorer.reach", reach, 0)

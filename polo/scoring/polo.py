@@ -124,6 +124,8 @@ class PoloScorer:
         torch_chunk: candidates per torch batch (memory ~ 10 MB x n_azimuth / 64 per candidate).
     """
 
+    uses_beta = True  # exploitation sum: p >= delta voxels
+
     def __init__(
         self,
         *,
