@@ -20,6 +20,6 @@ def main(cfg: DictConfig):
 if __name__ == "__main__":
     main()
     # a multirun whose jobs failed (or stopped short) exits non-zero, after its table is written
-    from polo.callbacks import sweep_exit_code  # noqa: E402
+    from runners.callbacks import sweep_exit_code  # noqa: E402
 
     raise SystemExit(sweep_exit_code())

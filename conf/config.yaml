@@ -18,9 +18,9 @@ seed: 0  # global seed salt (episode seeds derive from episode ids and this)
 hydra:
   callbacks:
     sweep_name:  # the default sweep dir is named after the -m command's overrides (resumable)
-      _target_: polo.callbacks.SweepNameCallback
+      _target_: runners.callbacks.SweepNameCallback
     table:  # at the end of every multirun: table.md, table.csv, curves.png in the sweep dir
-      _target_: polo.callbacks.TableCallback
+      _target_: runners.callbacks.TableCallback
   job:
     chdir: false
     config:

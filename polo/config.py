@@ -43,7 +43,7 @@ def sweep_name(task_overrides) -> str:
     the same directory, so repeating it resumes instead of re-running every job.
 
     Hydra resolves ``hydra.sweep.dir`` again inside every job, where ``hydra.overrides.task``
-    holds that job's overrides only; :class:`polo.callbacks.SweepNameCallback` therefore stores
+    holds that job's overrides only; :class:`runners.callbacks.SweepNameCallback` therefore stores
     the sweep-level name in ``$POLO_SWEEP_NAME`` when the multirun starts (jobs inherit it)."""
     fixed = os.environ.get(SWEEP_NAME_ENV)
     return fixed if fixed else sweep_name_of(task_overrides)

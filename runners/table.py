@@ -6,7 +6,7 @@ Every run dir's ``episodes.jsonl`` is read; shards of one config merge into one 
 differ in any other key are separate rows, labelled by what differs), duplicate episode ids count
 once, corrupt trailing lines are reported and skipped, jobs that left an ``error.txt`` are listed
 as failed and runs missing requested episodes as incomplete. The same runner is called by
-``polo.callbacks.TableCallback`` at the end of every multirun.
+``runners.callbacks.TableCallback`` at the end of every multirun.
 """
 
 from __future__ import annotations

@@ -1,4 +1,5 @@
-"""The library never depends on the application: nothing under polo/ imports runners/."""
+"""The library never depends on the application: nothing under polo/ imports runners/ or Hydra's
+callback machinery."""
 
 import ast
 from pathlib import Path
@@ -6,12 +7,24 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_library_does_not_import_runners():
-    offenders = []
-    for path in (ROOT / "polo").rglob("*.py"):
+def _imports(folder: Path):
+    """(file, imported module) of every import statement of the ``.py`` files under ``folder``."""
+    for path in sorted(folder.rglob("*.py")):
         for node in ast.walk(ast.parse(path.read_text())):
             names = ([a.name for a in node.names] if isinstance(node, ast.Import)
                      else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
-            offenders += [f"{path.relative_to(ROOT)}: {n}" for n in names
-                          if n == "runners" or n.startswith("runners.")]
-    assert not offenders, offenders
+            for name in names:
+                yield path.relative_to(ROOT), name
+
+
+def _offenders(folder: Path, packages: tuple[str, ...]) -> list[str]:
+    return [f"{path}: {name}" for path, name in _imports(folder)
+            if any(name == p or name.startswith(p + ".") for p in packages)]
+
+
+def test_library_does_not_import_runners():
+    assert not _offenders(ROOT / "polo", ("runners",))
+
+
+def test_hydra_callbacks_live_in_the_application():
+    assert not _offenders(ROOT / "polo", ("hydra.experimental",))

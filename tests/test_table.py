@@ -188,7 +188,7 @@ def test_launchers_compose(launcher):
     assert "_target_" in cfg.hydra.launcher
     if launcher == "slurm":
         assert cfg.hydra.launcher.cpus_per_task == 2 and "partition" in cfg.hydra.launcher
-    assert cfg.hydra.callbacks.table._target_ == "polo.callbacks.TableCallback"
+    assert cfg.hydra.callbacks.table._target_ == "runners.callbacks.TableCallback"
 
 
 def test_no_nan_in_table(sweep):
@@ -205,7 +205,7 @@ def test_error_of_an_attempt_that_a_rerun_completed_is_not_a_failure(sweep):
 
 
 def test_callback_writes_table_with_paper_numbers(sweep, tmp_path):
-    from polo.callbacks import TableCallback
+    from runners.callbacks import TableCallback
 
     def cfg(d):
         return OmegaConf.create({"hydra": {"sweep": {"dir": str(d)}, "runtime": {

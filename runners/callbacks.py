@@ -5,7 +5,7 @@ Enabled in ``conf/config.yaml``::
     hydra:
       callbacks:
         table:
-          _target_: polo.callbacks.TableCallback
+          _target_: runners.callbacks.TableCallback
 
 It runs in the launching process after all jobs returned (with every launcher: basic, joblib,
 submitit, ray), reads the sweep dir and writes ``table.md``, ``table.csv`` and ``curves.png`` into
