@@ -21,30 +21,22 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 
-def compose(overrides: list[str]):
-    from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
-    from omegaconf import OmegaConf
+def factories(overrides: list[str]) -> dict:
+    """``make_sim`` / ``make_detector`` of the composed config, made as ``runner=train_rl``
+    makes them."""
+    from polo.testing import config_node
+    from runners.train_rl import env_components
 
-    from polo.config import register_resolvers
-
-    register_resolvers()
-    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
-        cfg = hydra_compose(config_name="config", overrides=overrides)
-    return (
-        OmegaConf.to_container(cfg.sim, resolve=True),
-        OmegaConf.to_container(cfg.detector, resolve=True),
-    )
+    return env_components(config_node("sim", overrides), config_node("detector", overrides))
 
 
-def bench_single(sim_cfg, det_cfg, steps: int, max_steps: int) -> float:
+def bench_single(components: dict, steps: int, max_steps: int) -> float:
     import numpy as np
 
     from polo.rl.env import ObjectNavEnv
     from polo.testing import env_params
 
-    env = ObjectNavEnv(sim=sim_cfg, detector=det_cfg,
-                       **env_params(episodes=4, max_steps=max_steps))
+    env = ObjectNavEnv(**components, **env_params(episodes=4, max_steps=max_steps))
     rng = np.random.default_rng(0)
     env.reset(seed=0)
     env.step(1)  # warm-up (first render, caches)
@@ -58,17 +50,15 @@ def bench_single(sim_cfg, det_cfg, steps: int, max_steps: int) -> float:
     return steps / dt
 
 
-def bench_vec(sim_cfg, det_cfg, steps: int, max_steps: int, n_envs: int) -> float:
+def bench_vec(components: dict, steps: int, max_steps: int, n_envs: int) -> float:
     import numpy as np
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
     from polo.testing import env_params
     from runners.train_rl import EnvFactory
 
-    kwargs = env_params(episodes=4, max_steps=max_steps)
-    vec = SubprocVecEnv(
-        [EnvFactory(sim_cfg, det_cfg, kwargs) for _ in range(n_envs)], start_method="forkserver"
-    )
+    kwargs = {**env_params(episodes=4, max_steps=max_steps), **components}
+    vec = SubprocVecEnv([EnvFactory(kwargs) for _ in range(n_envs)], start_method="forkserver")
     rng = np.random.default_rng(0)
     vec.seed(0)
     vec.reset()
@@ -89,9 +79,9 @@ def main() -> None:
     ap.add_argument("--n-envs", type=int, default=2)
     ap.add_argument("overrides", nargs="*", help="Hydra overrides (sim.*, detector=...)")
     args = ap.parse_args()
-    sim_cfg, det_cfg = compose(args.overrides)
-    single = bench_single(sim_cfg, det_cfg, args.steps, args.max_steps)
-    vec = bench_vec(sim_cfg, det_cfg, args.steps, args.max_steps, args.n_envs)
+    components = factories(args.overrides)
+    single = bench_single(components, args.steps, args.max_steps)
+    vec = bench_vec(components, args.steps, args.max_steps, args.n_envs)
     print(f"single env: {single:.1f} steps/s; {args.n_envs} subprocess envs: {vec:.1f} steps/s")
     print(
         json.dumps(

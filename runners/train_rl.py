@@ -2,12 +2,14 @@
 
     nice -n 10 python run.py runner=train_rl runner.total_timesteps=100000
 
-Every worker process builds its own simulator and detector from their configs (the evaluation
-components, ``sim=...`` / ``detector=...`` apply), so MuJoCo and EGL contexts never cross process
-boundaries. The run directory receives ``checkpoints/ppo_<timesteps>.zip`` every
-``checkpoint_every`` timesteps, ``train_log.jsonl`` (one row per rollout), ``policy.zip`` (the
-final policy, what ``agent=rl agent.policy_path=...`` loads), ``training_curve.png`` and
-``train_summary.json``. Re-running the same command resumes from the latest checkpoint.
+Every worker process builds its own simulator and detector (the evaluation components,
+``sim=...`` / ``detector=...`` apply): the runner turns their configs into picklable factories
+(``hydra.utils.instantiate(node, _partial_=True)``) that the environment calls in the worker, so
+MuJoCo and EGL contexts never cross process boundaries. The run directory receives
+``checkpoints/ppo_<timesteps>.zip`` every ``checkpoint_every`` timesteps, ``train_log.jsonl``
+(one row per rollout), ``policy.zip`` (the final policy, what ``agent=rl agent.policy_path=...``
+loads), ``training_curve.png`` and ``train_summary.json``. Re-running the same command resumes
+from the latest checkpoint.
 """
 
 from __future__ import annotations
@@ -77,11 +79,40 @@ def _is_config(node: Any) -> bool:
     return isinstance(node, Mapping) and "_target_" in node
 
 
-class EnvFactory:
-    """Picklable constructor of one monitored :class:`ObjectNavEnv` (run inside each worker)."""
+def instantiate_node(node: Any, *, partial: bool = False) -> Any:
+    """The component a Hydra config node (``_target_``) describes, or with ``partial`` a
+    zero-argument factory of it (a ``functools.partial`` of plain data: it pickles, for worker
+    processes); anything else is returned as it is."""
+    node = _plain(node)
+    if not _is_config(node):
+        return node
+    from hydra.utils import instantiate
 
-    def __init__(self, sim: Any, detector: Any, env_kwargs: dict, torch_threads: int = 1):
-        self.sim, self.detector = sim, detector
+    return instantiate(node, _partial_=partial, _convert_="partial")
+
+
+def env_components(sim: Any, detector: Any) -> dict:
+    """:class:`ObjectNavEnv`'s component keywords: ``make_sim`` / ``make_detector`` factories
+    from configs (each environment builds its own), or ``sim`` / ``detector`` objects as given."""
+    out = {}
+    for name, node in (("sim", _plain(sim)), ("detector", _plain(detector))):
+        if _is_config(node):
+            out[f"make_{name}"] = instantiate_node(node, partial=True)
+        else:
+            out[name] = node
+    return out
+
+
+class EnvFactory:
+    """Picklable constructor of one monitored :class:`ObjectNavEnv` (run inside each worker).
+
+    Args:
+        env_kwargs: :class:`ObjectNavEnv`'s keywords, its components among them
+            (:func:`env_components`).
+        torch_threads: torch threads of the worker.
+    """
+
+    def __init__(self, env_kwargs: dict, torch_threads: int = 1):
         self.env_kwargs = env_kwargs
         self.torch_threads = torch_threads
 
@@ -92,7 +123,7 @@ class EnvFactory:
         from polo.rl.env import ObjectNavEnv
 
         torch.set_num_threads(self.torch_threads)
-        env = ObjectNavEnv(sim=self.sim, detector=self.detector, **self.env_kwargs)
+        env = ObjectNavEnv(**self.env_kwargs)
         return Monitor(env, info_keywords=("success",))
 
 
@@ -205,8 +236,8 @@ class TrainRLRunner:
     """PPO training of the end-to-end RL baseline.
 
     Args:
-        sim, detector: Hydra configs of the simulator and detector (each worker instantiates its
-            own), or instantiated objects (only with ``n_envs=1``, run in-process).
+        sim, detector: Hydra configs of the simulator and detector (made into factories: each
+            worker builds its own), or instantiated objects (only with ``n_envs=1``, in-process).
         output_dir: the run directory (checkpoints, logs, the final ``policy.zip``).
         total_timesteps: environment steps to train for, over all workers.
         n_envs: parallel environments; ``vec_env`` "subproc" runs each in its own process
@@ -367,11 +398,9 @@ class TrainRLRunner:
     def _make_vec_env(self, obs_spec):
         from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-        kwargs = {**asdict(self.env_params), "seed": self.seed, "obs_spec": obs_spec.to_dict()}
-        fns = [
-            EnvFactory(self.sim, self.detector, kwargs, self.torch_threads)
-            for _ in range(self.n_envs)
-        ]
+        kwargs = {**asdict(self.env_params), "seed": self.seed, "obs_spec": obs_spec.to_dict(),
+                  **env_components(self.sim, self.detector)}
+        fns = [EnvFactory(kwargs, self.torch_threads) for _ in range(self.n_envs)]
         if self.vec_env == "subproc" and self.n_envs > 1:
             return SubprocVecEnv(fns, start_method=self.start_method)
         return DummyVecEnv(fns)
@@ -387,7 +416,6 @@ class TrainRLRunner:
         from stable_baselines3 import PPO
         from stable_baselines3.common.logger import configure
 
-        from polo.rl.env import build_component
         from polo.rl.policy import SPEC_ATTRIBUTE, load_policy, policy_kwargs
         from polo.types import Action
 
@@ -403,7 +431,7 @@ class TrainRLRunner:
         (self.output_dir / "train_config.json").write_text(
             json.dumps(self.config, indent=1, sort_keys=True, default=str)
         )
-        self.logger = build_component(_plain(self.logger))
+        self.logger = instantiate_node(self.logger)
         if self.logger is not None:
             self.logger.start(
                 name=self.output_dir.name,
@@ -493,5 +521,5 @@ class TrainRLRunner:
                 self.logger.finish(exit_code)
 
 
-__all__ = ["EnvFactory", "PPOParams", "TrainRLRunner", "latest_checkpoint",
-           "plot_training_curve"]
+__all__ = ["EnvFactory", "PPOParams", "TrainRLRunner", "env_components", "instantiate_node",
+           "latest_checkpoint", "plot_training_curve"]

@@ -1,5 +1,5 @@
 """The library never depends on the application: nothing under polo/ imports runners/ or Hydra's
-callback machinery."""
+callback machinery, and the RL environment (polo/rl) is free of Hydra and OmegaConf."""
 
 import ast
 from pathlib import Path
@@ -28,3 +28,7 @@ def test_library_does_not_import_runners():
 
 def test_hydra_callbacks_live_in_the_application():
     assert not _offenders(ROOT / "polo", ("hydra.experimental",))
+
+
+def test_rl_env_is_free_of_hydra():
+    assert not _offenders(ROOT / "polo" / "rl", ("hydra", "omegaconf"))

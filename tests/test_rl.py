@@ -13,7 +13,7 @@ import pytest
 
 from polo.errors import CheckpointError, ConfigError
 from polo.rl.obs import DEFAULT_GOAL_CATEGORIES, ObsSpec, build_observation, downsample
-from polo.testing import env_params, make
+from polo.testing import config_node, env_params, make, make_sim
 from polo.types import Action, Detection, Observation, Percept, Pose, Task
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -33,27 +33,19 @@ def train_rl(**kw):
 
 
 @pytest.fixture(scope="module")
-def configs():
-    """The real sim/detector configs, composed as ``run.py`` composes them."""
-    from hydra import compose, initialize_config_dir
-    from omegaconf import OmegaConf
+def components():
+    """``make_sim`` / ``make_detector``: factories of the real sim/detector configs, made as the
+    training runner makes them."""
+    from runners.train_rl import env_components
 
-    from polo.config import register_resolvers
-
-    register_resolvers()
-    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
-        cfg = compose(config_name="config")
-    return (
-        OmegaConf.to_container(cfg.sim, resolve=True),
-        OmegaConf.to_container(cfg.detector, resolve=True),
-    )
+    return env_components(config_node("sim"), config_node("detector"))
 
 
 @pytest.fixture(scope="module")
-def env(configs):
+def env(components):
     from polo.rl.env import ObjectNavEnv
 
-    e = ObjectNavEnv(sim=configs[0], detector=configs[1], **env_params(**SMALL_ENV))
+    e = ObjectNavEnv(**components, **env_params(**SMALL_ENV))
     yield e
     e.close()
 
@@ -91,16 +83,39 @@ def test_env_passes_gymnasium_checker(env):
     check_env(env, skip_render_check=True)
 
 
-def test_registered_id_builds_from_configs(configs):
+def test_registered_id_builds_from_factories(components):
     import gymnasium as gym
 
     import polo.rl  # noqa: F401 - registers the id
 
-    e = gym.make("polo/ObjectNav-v0", sim=configs[0], detector=configs[1],
-                 **env_params(**SMALL_ENV))
+    e = gym.make("polo/ObjectNav-v0", **components, **env_params(**SMALL_ENV))
     obs, info = e.reset(seed=3)
     assert e.observation_space.contains(obs) and info["distance_to_goal"] >= 3.0 - 0.1
     e.close()
+
+
+def test_factories_pickle_and_build_the_configured_components(components):
+    """What a subprocess worker receives: plain-data factories of the configured classes."""
+    import pickle
+
+    from polo.perception.detector import DeticLikeDetector
+    from polo.sim.mujoco_sim import MujocoHouseSim
+
+    assert set(components) == {"make_sim", "make_detector"}
+    factories = pickle.loads(pickle.dumps(components))
+    sim = factories["make_sim"]()
+    assert isinstance(sim, MujocoHouseSim) and sim.camera == make_sim().camera
+    assert isinstance(factories["make_detector"](), DeticLikeDetector)
+    sim.close()
+
+
+def test_env_needs_one_simulator_and_one_detector(components):
+    from polo.rl.env import ObjectNavEnv
+
+    with pytest.raises(ConfigError, match="make_sim"):
+        ObjectNavEnv(make_detector=components["make_detector"], **env_params())
+    with pytest.raises(ConfigError, match="make_detector"):
+        ObjectNavEnv(**components, detector=make("detector"), **env_params())
 
 
 def test_reward_is_geodesic_progress_minus_slack(env):
@@ -142,10 +157,10 @@ def _oracle_walk(env, limit: int = 600) -> bool:
     return False
 
 
-def test_successful_stop_earns_the_bonus(configs):
+def test_successful_stop_earns_the_bonus():
     from polo.rl.env import ObjectNavEnv
 
-    env = ObjectNavEnv(sim=configs[0], detector=configs[1],
+    env = ObjectNavEnv(sim=make_sim(), detector=make("detector"),  # instances, not factories
                        **env_params(episodes=6, max_steps=2000))
     for ep in env.pool:
         env.reset(seed=0, options={"episode": ep})
@@ -158,23 +173,22 @@ def test_successful_stop_earns_the_bonus(configs):
     assert term and info["success"] and r == pytest.approx(2.5 - env.slack_reward)
 
 
-def test_bad_env_params_name_the_key(configs):
+def test_bad_env_params_name_the_key(components):
     from polo.rl.env import ObjectNavEnv
 
     with pytest.raises(ConfigError, match="runner.max_steps"):
-        ObjectNavEnv(sim=configs[0], detector=configs[1], **env_params(max_steps=0))
+        ObjectNavEnv(**components, **env_params(max_steps=0))
     with pytest.raises(ConfigError, match="runner.slack_rewrad: unknown key"):
-        ObjectNavEnv(sim=configs[0], detector=configs[1], **env_params(slack_rewrad=0.1))
+        ObjectNavEnv(**components, **env_params(slack_rewrad=0.1))
 
 
 # -- training, checkpoints, agent --------------------------------------------------------------
 @pytest.fixture(scope="module")
-def trained(configs, tmp_path_factory):
-    """A few hundred PPO timesteps through the runner, two subprocess workers."""
+def trained(tmp_path_factory):
+    """A few hundred PPO timesteps through the runner (the sim and detector of its config), two
+    subprocess workers."""
     out = tmp_path_factory.mktemp("train_rl")
     kw = dict(
-        sim=configs[0],
-        detector=configs[1],
         output_dir=str(out),
         n_envs=2,
         episodes=2,
@@ -208,23 +222,16 @@ def test_training_resumes_from_latest_checkpoint(trained):
     assert [r["timesteps"] for r in rows] == [128, 256, 384]
 
 
-def test_runner_validates_params(configs, tmp_path):
+def test_runner_validates_params(tmp_path):
     with pytest.raises(ConfigError, match="runner.batch_size"):
-        train_rl(
-            sim=configs[0],
-            detector=configs[1],
-            output_dir=str(tmp_path),
-            n_envs=2,
-            n_steps=16,
-            batch_size=64,
-        )
+        train_rl(output_dir=str(tmp_path), n_envs=2, n_steps=16, batch_size=64)
     with pytest.raises(ConfigError, match="runner.vec_env"):
-        train_rl(
-            sim=configs[0], detector=configs[1], output_dir=str(tmp_path), vec_env="threads"
-        )
+        train_rl(output_dir=str(tmp_path), vec_env="threads")
+    with pytest.raises(ConfigError, match="runner.sim: n_envs > 1"):
+        train_rl(output_dir=str(tmp_path), n_envs=2, sim=make_sim())
 
 
-def test_checkpoint_round_trip_and_agent_matches_env(trained, configs):
+def test_checkpoint_round_trip_and_agent_matches_env(trained, components):
     """The saved policy reloads with the same actions, and the agent rebuilds exactly the
     environment's observation from its percepts."""
     from polo.rl.env import ObjectNavEnv
@@ -234,8 +241,7 @@ def test_checkpoint_round_trip_and_agent_matches_env(trained, configs):
     model, spec = load_policy(out / "checkpoints" / "ppo_256.zip")
     agent = make("agent", ["agent=rl"], policy_path=str(out / "checkpoints" / "ppo_256.zip"),
                  deterministic=True)
-    env = ObjectNavEnv(sim=configs[0], detector=configs[1], obs_spec=spec,
-                       **env_params(**SMALL_ENV))
+    env = ObjectNavEnv(**components, obs_spec=spec, **env_params(**SMALL_ENV))
     obs, _ = env.reset(seed=5)
     agent.reset(Task(env.episode.goal_category, env.episode.receptacle_category), env.sim.camera)
     for _ in range(20):

@@ -8,14 +8,30 @@ default a failed STOP is also charged the slack of the steps it skips (see ``Obj
 STOP terminates; ``max_steps`` truncates.
 
 The environment uses exactly the evaluation components: pass instantiated ``sim`` / ``detector``
-objects, or their Hydra configs (mappings with ``_target_``; :func:`make_env`), which is what the
-training runner does so that every worker process builds its own simulator.
+objects, or zero-argument factories ``make_sim`` / ``make_detector`` that the environment calls
+once. A factory such as ``functools.partial(MujocoHouseSim, **kwargs)`` pickles, so every worker
+process of a vectorised environment builds its own simulator; the training runner
+(``runners/train_rl.py``) makes them from the config nodes ``sim`` and ``detector``::
+
+    from functools import partial
+
+    import gymnasium as gym
+
+    import polo.rl  # registers polo/ObjectNav-v0
+    from polo.perception.detector import DeticLikeDetector
+    from polo.sim.mujoco_sim import MujocoHouseSim
+
+    env = gym.make("polo/ObjectNav-v0", make_sim=partial(MujocoHouseSim, **sim_kwargs),
+                   make_detector=partial(DeticLikeDetector, **detector_kwargs), **env_params)
+
+with ``env_params`` every field of :class:`EnvParams` (``polo.testing.env_params()`` gives those
+of ``runner=train_rl``).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -28,25 +44,9 @@ from polo.errors import ConfigError, build_params, check_choice, check_int, chec
 from polo.metrics.episode import is_success
 from polo.planning.follower import sample_field
 from polo.rl.obs import ObsSpec, build_observation, observation_space
-from polo.types import Action, Detection, EpisodeSpec, Observation, Pose
+from polo.types import Action, Detection, Detector, EpisodeSpec, Observation, Pose, Simulator
 
 ENV_ID = "polo/ObjectNav-v0"
-
-
-def build_component(node: Any) -> Any:
-    """An instantiated component from a Hydra config mapping (``_target_``), or ``node`` itself."""
-    try:
-        from omegaconf import DictConfig, OmegaConf
-
-        if isinstance(node, DictConfig):
-            node = OmegaConf.to_container(node, resolve=True)
-    except ImportError:  # pragma: no cover - omegaconf is a dependency
-        pass
-    if isinstance(node, Mapping) and "_target_" in node:
-        from hydra.utils import instantiate
-
-        return instantiate(dict(node), _convert_="partial")
-    return node
 
 
 @dataclass(frozen=True)
@@ -89,7 +89,8 @@ class ObjectNavEnv(gym.Env):
     """ObjectNav over :class:`polo.types.Simulator` + :class:`polo.types.Detector`.
 
     Args:
-        sim, detector: instantiated components, or their Hydra configs.
+        sim, detector: instantiated components; or
+        make_sim, make_detector: zero-argument factories of them, called once here.
         obs_spec: observation settings (:class:`ObsSpec` or its fields as a mapping).
         seed: salt of the per-episode detector seeds.
         params: every field of :class:`EnvParams` (episode pool and reward).
@@ -104,17 +105,22 @@ class ObjectNavEnv(gym.Env):
     def __init__(
         self,
         *,
-        sim: Any,
-        detector: Any,
+        sim: Simulator | None = None,
+        detector: Detector | None = None,
+        make_sim: Callable[[], Simulator] | None = None,
+        make_detector: Callable[[], Detector] | None = None,
         obs_spec: ObsSpec | Mapping | None = None,
         seed: int = 0,
         **params: Any,
     ):
         p = self.params = build_params(EnvParams, params, "runner")
-        self.sim = build_component(sim)
-        self.detector = build_component(detector)
-        if self.sim is None or self.detector is None:
-            raise ConfigError("rl.env", "needs a simulator and a detector")
+        for name, instance, factory in (("sim", sim, make_sim),
+                                        ("detector", detector, make_detector)):
+            if (instance is None) == (factory is None):
+                raise ConfigError("rl.env", f"needs either {name} (an instance) or make_{name} "
+                                  "(a zero-argument factory)")
+        self.sim = sim if sim is not None else make_sim()
+        self.detector = detector if detector is not None else make_detector()
         if obs_spec is None:
             obs_spec = ObsSpec(max_depth=float(self.sim.camera.max_depth), max_steps=p.max_steps)
         elif isinstance(obs_spec, Mapping):
@@ -240,13 +246,6 @@ class ObjectNavEnv(gym.Env):
         if callable(close):
             close()
         super().close()
-
-
-def make_env(sim_cfg: Any, detector_cfg: Any, **kwargs: Any) -> ObjectNavEnv:
-    """An :class:`ObjectNavEnv` whose simulator and detector are built from their Hydra configs
-    (``cfg.sim``, ``cfg.detector``), i.e. exactly the evaluation components; ``kwargs`` as for
-    :class:`ObjectNavEnv` (every :class:`EnvParams` field among them)."""
-    return ObjectNavEnv(sim=sim_cfg, detector=detector_cfg, **kwargs)
 
 
 def register() -> None:
