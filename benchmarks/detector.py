@@ -23,10 +23,10 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 
 import numpy as np  # noqa: E402
 
-from polo.mapping.synthetic import BoxScene  # noqa: E402
 from polo.perception.detector import DeticLikeDetector  # noqa: E402
 from polo.testing import camera as default_camera  # noqa: E402
 from polo.testing import make  # noqa: E402
+from polo.testing.scenes import BoxScene  # noqa: E402
 from polo.types import CameraSpec, Pose  # noqa: E402
 
 # typical sizes (x, y, z) in metres

@@ -1,7 +1,7 @@
 """Mapping update time for one 120x160 depth frame vs OctoMap.
 
 A closed 7 m x 7 m room (walls, floor, table, counter, couch, boxes) is ray cast analytically
-(``polo.mapping.synthetic``) along a short trajectory. For each frame, in the same process and
+(``polo.testing.scenes``) along a short trajectory. For each frame, in the same process and
 single-threaded (OMP_NUM_THREADS=1, numba kernels are serial):
 
 * ``Voxel3DMapper.update`` (occupancy carving + eq. 2 probability update with a detection), with
@@ -34,9 +34,9 @@ import numpy as np  # noqa: E402
 
 from polo.geometry import camera_position, depth_to_points  # noqa: E402
 from polo.mapping import Voxel3DMapper  # noqa: E402
-from polo.mapping.synthetic import room_scene  # noqa: E402
 from polo.perception import GroundTruthDetector  # noqa: E402
 from polo.testing import camera, make  # noqa: E402
+from polo.testing.scenes import room_scene  # noqa: E402
 from polo.types import Pose, ScoringGrid  # noqa: E402
 
 

@@ -47,8 +47,8 @@ from polo.scoring import PoloScorer, sample_candidates  # noqa: E402
 from polo.scoring.kernels import visible_mask  # noqa: E402
 from polo.scoring.rayset import RaySet, build_traces  # noqa: E402
 from polo.scoring.reference import line_of_sight_set  # noqa: E402
-from polo.scoring.synthetic import synthetic_house_grid  # noqa: E402
 from polo.testing import make  # noqa: E402
+from polo.testing.grids import synthetic_house_grid  # noqa: E402
 from polo.types import GridSpec2D, ScoringGrid  # noqa: E402
 
 

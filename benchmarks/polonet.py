@@ -120,8 +120,8 @@ def main() -> dict:
     from polo.learning.checkpoint import DEFAULT_CHECKPOINT, save_checkpoint
     from polo.learning.features import navigable_cells, path_cost_from_center
     from polo.learning.precision import bf16_supported
-    from polo.scoring.synthetic import synthetic_house_grid
     from polo.testing import make
+    from polo.testing.grids import synthetic_house_grid
 
     grid, _ = synthetic_house_grid(seed=3, size=192)
     cand = navigable_cells(grid)

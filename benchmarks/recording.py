@@ -36,7 +36,7 @@ LOOP_BUDGET_S = 1.0 / 40.0  # full agent loop >= 40 steps/s
 
 
 def _synthetic(steps: int, reps: int, out: Path) -> dict:
-    from polo.viz.synthetic import (
+    from polo.testing.episode import (
         synthetic_house,
         synthetic_spec,
         synthetic_steps,

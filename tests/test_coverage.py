@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from polo.mapping.synthetic import room_scene
 from polo.metrics.coverage import CoverageTracker
 from polo.testing import camera, config_node
+from polo.testing.scenes import room_scene
 from polo.types import EpisodeTruth, GridSpec2D, Pose, Surface
 
 CAM = camera()

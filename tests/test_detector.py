@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from polo.errors import ConfigError
-from polo.mapping.synthetic import BoxScene
 from polo.perception import DeticLikeDetector, GroundTruthDetector
 from polo.testing import camera, make
+from polo.testing.scenes import BoxScene
 from polo.types import Detector, Observation, Pose
 
 

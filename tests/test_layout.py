@@ -1,5 +1,6 @@
 """The library never depends on the application: nothing under polo/ imports runners/ or Hydra's
-callback machinery, and the RL environment (polo/rl) is free of Hydra and OmegaConf."""
+callback machinery, no runtime module imports the test fixtures (polo/testing), and the RL
+environment (polo/rl) is free of Hydra and OmegaConf."""
 
 import ast
 from pathlib import Path
@@ -32,3 +33,8 @@ def test_hydra_callbacks_live_in_the_application():
 
 def test_rl_env_is_free_of_hydra():
     assert not _offenders(ROOT / "polo" / "rl", ("hydra", "omegaconf"))
+
+
+def test_runtime_modules_do_not_import_the_test_fixtures():
+    offenders = _offenders(ROOT / "polo", ("polo.testing",))
+    assert not [o for o in offenders if not o.startswith("polo/testing/")]

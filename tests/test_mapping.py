@@ -13,8 +13,8 @@ from polo.errors import ConfigError
 from polo.geometry import camera_position, pixel_rays_world
 from polo.mapping import Voxel3DMapper
 from polo.mapping.likelihood import logit
-from polo.mapping.synthetic import BoxScene, room_scene
 from polo.testing import camera, make
+from polo.testing.scenes import BoxScene, room_scene
 from polo.types import Detection, Mapper, MapView, Observation, Pose, ScoringGrid
 
 CAM = camera()

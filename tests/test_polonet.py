@@ -34,7 +34,7 @@ def _have(*mods: str) -> bool:
         return False
 
 
-HAVE_SCORER = _have("polo.scoring.polo", "polo.scoring.synthetic")
+HAVE_SCORER = _have("polo.scoring.polo", "polo.testing.grids")
 HAVE_STACK = HAVE_SCORER and _have("polo.sim.mujoco_sim", "polo.mapping.voxel_map",
                                    "polo.perception.detector", "polo.agents.map_agent")
 
@@ -43,7 +43,7 @@ pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def _grid(size: int = 64, seed: int = 0) -> ScoringGrid:
-    from polo.scoring.synthetic import synthetic_house_grid
+    from polo.testing.grids import synthetic_house_grid
 
     g, _ = synthetic_house_grid(seed=seed, size=size, room=30)
     return g

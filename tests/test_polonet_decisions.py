@@ -229,7 +229,7 @@ def test_eval_writes_metrics_with_median_regret_and_the_polo_r_reference(tmp_pat
 
 def test_navigable_cells_read_back_from_the_network_input_match_the_grid():
     from polo.learning.features import navigable_mask, polonet_input
-    from polo.scoring.synthetic import synthetic_house_grid
+    from polo.testing.grids import synthetic_house_grid
     from runners.eval_polonet import navigable_from_input
 
     grid, _ = synthetic_house_grid(seed=3, size=64, room=30)

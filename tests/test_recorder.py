@@ -12,10 +12,10 @@ import rerun.chunk as rrc
 from hydra.utils import instantiate
 
 from polo.testing import compose_config, config_node, make, make_sim
+from polo.testing.episode import synthetic_house, synthetic_spec, synthetic_steps, synthetic_truth
 from polo.types import Action, Detection, Observation, Percept
 from polo.viz import paths
 from polo.viz.rerun_recorder import RerunRecorder
-from polo.viz.synthetic import synthetic_house, synthetic_spec, synthetic_steps, synthetic_truth
 
 
 def rerun(**kw) -> RerunRecorder:

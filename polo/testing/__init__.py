@@ -1,8 +1,17 @@
-"""Compose the project's real Hydra config outside ``run.py`` (tests, benchmarks, notebooks).
+"""What tests, benchmarks and notebooks build on; no runtime module imports this package.
 
-The YAML under ``conf/`` owns every value it sets, so code outside a Hydra run builds components
-from it as well: ``make("mapper")`` is the mapper of a plain run, ``make("agent.scorer",
-["agent=polo_r"], num_candidates=20)`` the POLo-R scorer with one value replaced.
+This module composes the project's real Hydra config outside ``run.py``. The YAML under ``conf/``
+owns every value it sets, so code outside a Hydra run builds components from it as well:
+``make("mapper")`` is the mapper of a plain run, ``make("agent.scorer", ["agent=polo_r"],
+num_candidates=20)`` the POLo-R scorer with one value replaced.
+
+Synthetic fixtures, none of which needs the simulator:
+
+* :mod:`polo.testing.scenes`: analytic box scenes rendered through the camera model
+  (``BoxScene``, ``room_scene``), for perception and mapping.
+* :mod:`polo.testing.grids`: scoring grids of a plausible house (``synthetic_house_grid``).
+* :mod:`polo.testing.episode`: a small episode (house, ground truth, per-step percepts) for the
+  recorder.
 """
 
 from __future__ import annotations
@@ -15,7 +24,7 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
+CONF_DIR = Path(__file__).resolve().parents[2] / "conf"
 
 
 def _compose(overrides: Sequence[str], *, hydra_config: bool) -> DictConfig:
