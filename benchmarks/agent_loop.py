@@ -47,9 +47,11 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
-# the tree whose code is measured: this repository, or the baseline checkout of --baseline
+# the tree whose code is measured: this repository, or (in the child runs of --baseline) the
+# baseline checkout, whose polo package is then imported ahead of the installed one
 ROOT = Path(os.environ.get("POLO_BENCH_TREE") or Path(__file__).resolve().parents[1])
-sys.path.insert(0, str(ROOT))
+if os.environ.get("POLO_BENCH_TREE"):
+    sys.path.insert(0, str(ROOT))
 os.environ.setdefault("MUJOCO_GL", "egl")
 THREADS = os.environ.get("POLO_BENCH_THREADS", "1")
 for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
@@ -273,7 +275,7 @@ def _child(tree: Path, agent: str, args) -> dict:
     cmd = [sys.executable, str(Path(__file__).resolve()), "--agents", agent,
            "--detector", args.detector, "--episodes", str(args.episodes),
            "--max-steps", str(args.max_steps)]
-    env = dict(os.environ, PYTHONPATH=str(tree), POLO_BENCH_TREE=str(tree))
+    env = dict(os.environ, POLO_BENCH_TREE=str(tree))
     r = subprocess.run(cmd, cwd=tree, env=env, capture_output=True, text=True)
     lines = [ln for ln in r.stdout.splitlines() if ln.startswith("{")]
     if r.returncode != 0 or not lines:

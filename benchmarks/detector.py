@@ -14,20 +14,15 @@ import argparse
 import json
 import math
 import os
-import sys
 import time
-from pathlib import Path
 
-# a script directory holding e.g. benchmarks/polo.py would shadow the polo package
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+import numpy as np
 
-import numpy as np  # noqa: E402
-
-from polo.perception.detector import DeticLikeDetector  # noqa: E402
-from polo.testing import camera as default_camera  # noqa: E402
-from polo.testing import make  # noqa: E402
-from polo.testing.scenes import BoxScene  # noqa: E402
-from polo.types import CameraSpec, Pose  # noqa: E402
+from polo.perception.detector import DeticLikeDetector
+from polo.testing import camera as default_camera
+from polo.testing import make
+from polo.testing.scenes import BoxScene
+from polo.types import CameraSpec, Pose
 
 # typical sizes (x, y, z) in metres
 SIZES = {

@@ -17,11 +17,6 @@ Agreement: on a random sample of voxels our map knows, the fraction OctoMap clas
 from __future__ import annotations
 
 import os
-import sys
-from pathlib import Path
-
-# a script directory holding e.g. benchmarks/polo.py would shadow the polo package
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 

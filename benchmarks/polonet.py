@@ -24,16 +24,10 @@ import argparse
 import json
 import os
 import statistics
-import sys
 import time
 
-# benchmarks/polo.py would shadow the polo package: import from the repository root instead
-_HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != _HERE]
-sys.path.insert(0, os.path.dirname(_HERE))
-
-import numpy as np  # noqa: E402
-import torch  # noqa: E402
+import numpy as np
+import torch
 
 
 def _decision(scorer, grid, cand, cost, beta=5.0, lambda_=0.1):

@@ -28,9 +28,7 @@ import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from polo.testing import config_node, make  # noqa: E402
+from polo.testing import config_node, make
 
 LOOP_BUDGET_S = 1.0 / 40.0  # full agent loop >= 40 steps/s
 
@@ -71,24 +69,7 @@ def _synthetic(steps: int, reps: int, out: Path) -> dict:
 def _components(agent: str):
     """sim, detector, mapper, agent from the real config (``agent=<name>``); for ``random`` a
     random agent that still updates the map (so voxels are recorded)."""
-    from hydra import compose, initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-    from hydra.core.hydra_config import HydraConfig
-    from hydra.utils import instantiate
-    from omegaconf import open_dict
-
-    from polo.config import register_resolvers
-
-    register_resolvers()
-    GlobalHydra.instance().clear()
-    conf = Path(__file__).resolve().parents[1] / "conf"
-    with initialize_config_dir(config_dir=str(conf), version_base="1.3"):
-        cfg = compose(config_name="config", overrides=[f"agent={agent}"],
-                      return_hydra_config=True)
-    with open_dict(cfg):
-        cfg.hydra.runtime.output_dir = tempfile.gettempdir()
-    HydraConfig.instance().set_config(cfg)
-    built = [instantiate(cfg[k]) for k in ("sim", "detector", "mapper", "agent")]
+    built = [make(k, [f"agent={agent}"]) for k in ("sim", "detector", "mapper", "agent")]
     if agent == "random":
         built[3].uses_maps = True
         built[3].stop_probability = 0.0

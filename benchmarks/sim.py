@@ -10,20 +10,16 @@ import argparse
 import dataclasses
 import json
 import os
-import sys
 import time
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import numpy as np
 
-import numpy as np  # noqa: E402
-
-from polo.errors import PoloError  # noqa: E402
-from polo.sim.house import generate_house  # noqa: E402
-from polo.sim.mujoco_sim import MujocoHouseSim  # noqa: E402
-from polo.sim.world import compile_house  # noqa: E402
-from polo.testing import make_sim  # noqa: E402
-from polo.types import Action, Kind  # noqa: E402
+from polo.errors import PoloError
+from polo.sim.house import generate_house
+from polo.sim.mujoco_sim import MujocoHouseSim
+from polo.sim.world import compile_house
+from polo.testing import make_sim
+from polo.types import Action, Kind
 
 
 def steps_per_second(sim: MujocoHouseSim, episode, n: int) -> float:

@@ -21,11 +21,8 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import sys
 import tempfile
 from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
 def evaluate_runs(runs: list[str], data_dir: str, max_pairs: int | None, threads: int,

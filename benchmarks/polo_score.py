@@ -20,9 +20,9 @@ Peers are slow, so they are timed on a subset of candidates and extrapolated (pr
 Agreement with the peers is the relative difference of the two sums on that subset. Also reports
 the coverage of the ray set against an exact per-voxel line of sight on a small crop.
 
-    python benchmarks/polo.py            # full
-    python benchmarks/polo.py --quick    # fewer repeats and peer candidates
-    python benchmarks/polo.py --no-real  # skip the simulator (synthetic map only)
+    python benchmarks/polo_score.py            # full
+    python benchmarks/polo_score.py --quick    # fewer repeats and peer candidates
+    python benchmarks/polo_score.py --no-real  # skip the simulator (synthetic map only)
 """
 
 from __future__ import annotations
@@ -31,25 +31,18 @@ import argparse
 import json
 import math
 import os
-import sys
 import time
-from pathlib import Path
 
-# this file is named polo.py: keep its folder off sys.path so ``import polo`` finds the package
-_HERE = Path(__file__).resolve().parent
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
-sys.path.insert(0, str(_HERE.parent))
+import numpy as np
+import torch
 
-import numpy as np  # noqa: E402
-import torch  # noqa: E402
-
-from polo.scoring import PoloScorer, sample_candidates  # noqa: E402
-from polo.scoring.kernels import visible_mask  # noqa: E402
-from polo.scoring.rayset import RaySet, build_traces  # noqa: E402
-from polo.scoring.reference import line_of_sight_set  # noqa: E402
-from polo.testing import make  # noqa: E402
-from polo.testing.grids import synthetic_house_grid  # noqa: E402
-from polo.types import GridSpec2D, ScoringGrid  # noqa: E402
+from polo.scoring import PoloScorer, sample_candidates
+from polo.scoring.kernels import visible_mask
+from polo.scoring.rayset import RaySet, build_traces
+from polo.scoring.reference import line_of_sight_set
+from polo.testing import config_node, make
+from polo.testing.grids import synthetic_house_grid
+from polo.types import GridSpec2D, ScoringGrid
 
 
 def _timed(fn, repeats: int) -> tuple[float, float, object]:
@@ -281,43 +274,21 @@ def real_map_grids(steps: tuple[int, ...], episode: int = 0) -> dict[int, Scorin
     """The mapper's scoring grid (192 x 192 around the agent) after ``steps`` steps of an FBE
     episode with the ground-truth detector (the default Hydra config otherwise)."""
     os.environ.setdefault("MUJOCO_GL", "egl")
-    import tempfile
-
-    from hydra import compose, initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-    from hydra.core.hydra_config import HydraConfig
-    from hydra.utils import instantiate
-    from omegaconf import open_dict
-
-    from polo.config import register_resolvers
     from polo.episode import run_episode
 
-    register_resolvers()
-    GlobalHydra.instance().clear()
+    overrides = ["agent=fbe", "detector=gt"]
+    sim, detector, mapper, agent = (make(node, overrides)
+                                    for node in ("sim", "detector", "mapper", "agent"))
+    checked_distance = config_node("runner", overrides)["checked_distance"]
+    ep = sim.episodes("val", episode + 1)[episode]
     out: dict[int, ScoringGrid] = {}
-    with tempfile.TemporaryDirectory() as tmp:
-        with initialize_config_dir(config_dir=str(_HERE.parent / "conf"), version_base="1.3"):
-            cfg = compose(
-                config_name="config",
-                overrides=["agent=fbe", "detector=gt"],
-                return_hydra_config=True,
-            )
-        with open_dict(cfg):
-            cfg.hydra.runtime.output_dir = tmp
-        HydraConfig.instance().set_config(cfg)
-        sim = instantiate(cfg.sim)
-        detector = instantiate(cfg.detector)
-        mapper = instantiate(cfg.mapper)
-        agent = instantiate(cfg.agent)
-        ep = sim.episodes("val", episode + 1)[episode]
-        for n in steps:
-            run_episode(
-                sim=sim, detector=detector, mapper=mapper, agent=agent, episode=ep, max_steps=n,
-                checked_distance=cfg.runner.checked_distance,
-            )
-            pose = sim.pose
-            out[n] = mapper.scoring_grid(pose.x, pose.y, 192)
-    GlobalHydra.instance().clear()
+    for n in steps:
+        run_episode(
+            sim=sim, detector=detector, mapper=mapper, agent=agent, episode=ep, max_steps=n,
+            checked_distance=checked_distance,
+        )
+        pose = sim.pose
+        out[n] = mapper.scoring_grid(pose.x, pose.y, 192)
     return out
 
 
