@@ -24,16 +24,10 @@ import argparse
 import json
 import os
 import statistics
-import sys
 import time
 
-# benchmarks/polo.py would shadow the polo package: import from the repository root instead
-_HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != _HERE]
-sys.path.insert(0, os.path.dirname(_HERE))
-
-import numpy as np  # noqa: E402
-import torch  # noqa: E402
+import numpy as np
+import torch
 
 
 def _decision(scorer, grid, cand, cost, beta=5.0, lambda_=0.1):
@@ -120,8 +114,8 @@ def main() -> dict:
     from polo.learning.checkpoint import DEFAULT_CHECKPOINT, save_checkpoint
     from polo.learning.features import navigable_cells, path_cost_from_center
     from polo.learning.precision import bf16_supported
-    from polo.scoring.synthetic import synthetic_house_grid
     from polo.testing import make
+    from polo.testing.grids import synthetic_house_grid
 
     grid, _ = synthetic_house_grid(seed=3, size=192)
     cand = navigable_cells(grid)
