@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from polo.errors import ConfigError
@@ -187,6 +187,11 @@ def test_log_odds_equals_closed_form_of_eq2(seq, p0):
     vox = None
     for k, (sg, sr, d) in enumerate(seq):
         end = origin + rays[0, 0] * d
+        g = m.grid3d
+        cells = (end - [g.origin_x, g.origin_y, g.origin_z]) / g.voxel_size
+        # an end point on a voxel face along the ray (1.31 m - 0.62 m x sin 30 deg = 1.0 m) is on
+        # either side by rounding: not a case of eq. 2 (y stays on the camera's cell centre line)
+        assume(np.all(np.abs(cells[[0, 2]] - np.round(cells[[0, 2]])) > 1e-6))
         v = voxel_of(m, end)
         if vox is None:
             vox = v
