@@ -31,6 +31,7 @@ from polo.errors import ConfigError, check_int, check_range
 from polo.learning.features import navigable_cells, path_cost_from_center, polonet_input
 from polo.learning.shards import read_shard, write_shard
 from polo.provenance import code_version
+from polo.scoring.polo import check_delta_above_prior
 from polo.types import Action, Percept, ScoringGrid, Task
 
 log = logging.getLogger(__name__)
@@ -147,6 +148,8 @@ class DatagenRunner:
         if not hasattr(scorer, "sums"):
             raise ConfigError("runner.scorer", f"{type(scorer).__name__} has no sums(); use the "
                               "exact POLo scorer (scorer=polo)")
+        if mapper is not None:
+            check_delta_above_prior(scorer, mapper.p0, "runner.scorer.delta")
         check_range("runner.episode_stride", episode_stride, 1)
         check_range("runner.snapshot_every", snapshot_every, 1)
         max_steps = check_int("runner.max_steps", max_steps, 1)

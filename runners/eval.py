@@ -31,6 +31,7 @@ from polo.errors import ConfigError, PoloError, check_choice, check_int, check_r
 from polo.metrics.episode import METRIC_KEYS, aggregate
 from polo.provenance import code_version, config_hash, display_path, source_hash, strip_config
 from polo.results import append_jsonl, jsonable, read_jsonl, write_text_atomic
+from polo.scoring.polo import check_delta_above_prior
 
 log = logging.getLogger(__name__)
 
@@ -127,6 +128,8 @@ class EvalRunner:
             who = type(getattr(agent, "scorer", None) or agent).__name__
             raise ConfigError("agent", f"{who} does not say whether beta changes its decisions: "
                               "give it a bool uses_beta (the Agent / Scorer protocol)")
+        if mapper is not None and getattr(agent, "scorer", None) is not None:
+            check_delta_above_prior(agent.scorer, mapper.p0)
         self.sim, self.detector, self.mapper, self.agent = sim, detector, mapper, agent
         self.recorder, self.logger = recorder, logger
         self.output_dir = Path(output_dir)

@@ -92,5 +92,17 @@ def test_shared_physical_values_have_one_owner(agent, tmp_path):
     if "camera_height" in sc:
         assert sc.camera_height == 1.2
     assert cfg.mapper.robot_height == 1.3
-    assert (cfg.recorder.camera_height, cfg.recorder.max_depth, cfg.recorder.robot_height,
-            cfg.recorder.camera_hfov_deg) == (1.2, 8, 1.3, 50)
+    cam = cfg.recorder.camera
+    assert (cam.mount_height, cam.max_depth, cfg.recorder.robot_height, cam.hfov_deg) == (
+        1.2, 8, 1.3, 50)
+
+
+def test_scorer_delta_must_be_above_the_mapper_prior(tmp_path):
+    """The delta / p0 relation is checked at start-up, where the scorer meets the mapper."""
+    r = _run("agent=polo_r", "mapper.p0=0.1", "runner.episodes=1", f"hydra.run.dir={tmp_path}")
+    assert r.returncode == 2, r.stderr[-2000:]
+    lines = [ln for ln in r.stderr.strip().splitlines() if ln.strip() and "OpenGL" not in ln]
+    assert len(lines) == 1 and "agent.scorer.delta" in lines[0] and "mapper.p0" in lines[0]
+    ok = _run("agent=max_coverage", "mapper.p0=0.1", "runner.episodes=1", "runner.max_steps=3",
+              f"hydra.run.dir={tmp_path / 'gain'}")
+    assert ok.returncode == 0, ok.stderr[-2000:]  # one-sum scorers have no exploitation sum

@@ -15,11 +15,8 @@ voxel_size: 0.05        # m, drawn voxel size (the mapper's voxel_size wins when
 score_map_every: 1      # score map heat map at most every N steps, only when it changed (0 = never)
 max_score_points: 40000 # subsample the score map to at most this many floor points
 log_camera: true        # camera frustum on the robot
-camera_height: ${sim.camera.mount_height}  # m, for the frustum
-camera_tilt_deg: ${oc.select:sim.camera.tilt_deg,-30.0}   # deg, negative = looking down
-camera_hfov_deg: ${sim.camera.hfov_deg}    # deg
-robot_radius: ${oc.select:sim.robot_radius,0.17}          # m, drawn robot body
-robot_height: ${sim.robot_height}           # m, drawn robot body
-max_depth: ${sim.camera.max_depth}         # m, depth colour map range
+camera: ${sim.camera}   # the camera it records: frustum pose and focal length, depth colour range
+robot_radius: ${sim.robot_radius}  # m, drawn robot body
+robot_height: ${sim.robot_height}  # m, drawn robot body
 flush_every: 100        # poses and per-step metrics are sent in batches of N steps
 strict: false           # true: a logging failure raises instead of warning + counting

@@ -76,6 +76,20 @@ def distance_decay(path_cost: np.ndarray, lambda_: float, n: int) -> np.ndarray:
     return out
 
 
+def check_delta_above_prior(scorer, p0: float, key: str = "agent.scorer.delta") -> None:
+    """POLo's threshold ``delta`` splits the visible voxels into the exploration sum (p < delta)
+    and the exploitation sum (p >= delta). The mapper gives every unobserved voxel its prior
+    ``p0``, so ``p0 < delta`` must hold or every unknown voxel would count as promising: checked
+    where a scorer meets a mapper (the eval and datagen runners). Scorers without an
+    exploitation sum (``uses_beta`` false) are not concerned."""
+    delta = getattr(scorer, "delta", None)
+    if delta is None or not getattr(scorer, "uses_beta", False):
+        return
+    if not float(p0) < float(delta):
+        raise ConfigError(key, f"{delta!r} must be above mapper.p0 ({p0!r}): every unobserved "
+                          "voxel has p = p0 and would count as promising (the exploitation sum)")
+
+
 def combine_sums(explore, exploit, path_cost, beta: float, lambda_: float) -> np.ndarray:
     """eq. 3 from the two sums: (explore + beta * exploit) * exp(-lambda * d_z), float64 (N,)."""
     check_range("agent.beta", beta, 0)

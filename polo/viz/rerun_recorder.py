@@ -28,10 +28,11 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from polo.errors import PoloError, check_range
+from polo.errors import ConfigError, PoloError, check_range
 from polo.types import (
     Action,
     AgentInfo,
+    CameraSpec,
     EpisodeSpec,
     EpisodeTruth,
     House,
@@ -160,9 +161,9 @@ class RerunRecorder:
             changed (0 = never).
         max_score_points: subsample the score map to at most this many floor points.
         log_camera: draw the camera frustum on the robot.
-        camera_height, camera_tilt_deg, camera_hfov_deg: camera mount for the frustum.
+        camera: the robot's camera (the simulator's ``CameraSpec``): its mount height, tilt and
+            focal length place the drawn frustum, its depth range sets the depth colour map.
         robot_radius, robot_height: size of the drawn robot body.
-        max_depth: depth range of the depth image colour map, metres.
         flush_every: robot poses and per-step metrics are buffered and sent as columns every
             N steps (and when the episode ends): one call per N steps instead of one per step.
         strict: re-raise logging failures instead of warning and counting them.
@@ -184,12 +185,9 @@ class RerunRecorder:
         score_map_every: int,
         max_score_points: int,
         log_camera: bool,
-        camera_height: float,
-        camera_tilt_deg: float,
-        camera_hfov_deg: float,
+        camera: CameraSpec,
         robot_radius: float,
         robot_height: float,
-        max_depth: float,
         flush_every: int,
         strict: bool,
     ):
@@ -201,12 +199,11 @@ class RerunRecorder:
         check_range("recorder.voxel_size", voxel_size, 0, lo_open=True)
         check_range("recorder.score_map_every", score_map_every, 0)
         check_range("recorder.max_score_points", max_score_points, 1)
-        check_range("recorder.camera_hfov_deg", camera_hfov_deg, 0, 180, lo_open=True,
-                    hi_open=True)
-        check_range("recorder.camera_tilt_deg", camera_tilt_deg, -90, 90)
+        if not isinstance(camera, CameraSpec):
+            raise ConfigError("recorder.camera", f"expected the simulator's CameraSpec "
+                              f"(recorder.camera: ${{sim.camera}}), got {type(camera).__name__}")
         check_range("recorder.robot_radius", robot_radius, 0, lo_open=True)
         check_range("recorder.robot_height", robot_height, 0, lo_open=True)
-        check_range("recorder.max_depth", max_depth, 0, lo_open=True)
         check_range("recorder.flush_every", flush_every, 1)
         if rgb_jpeg_quality is not None:
             check_range("recorder.rgb_jpeg_quality", rgb_jpeg_quality, 1, 100)
@@ -219,10 +216,8 @@ class RerunRecorder:
         self.voxel_size = float(voxel_size)
         self.score_map_every, self.max_score_points = int(score_map_every), int(max_score_points)
         self.log_camera = log_camera
-        self.camera_height, self.camera_tilt_deg = camera_height, camera_tilt_deg
-        self.camera_hfov_deg = camera_hfov_deg
+        self.camera = camera
         self.robot_radius, self.robot_height = robot_radius, robot_height
-        self.max_depth = max_depth
         self.flush_every = int(flush_every)
         self.strict = strict
 
@@ -440,9 +435,9 @@ class RerunRecorder:
 
     def _log_camera(self, height_px: int, width_px: int) -> None:
         self._log(paths.ROBOT_CAMERA, rr.Transform3D(
-            translation=(0.0, 0.0, self.camera_height),
-            mat3x3=_camera_rotation(self.camera_tilt_deg)), static=True)
-        fx = (width_px / 2.0) / math.tan(math.radians(self.camera_hfov_deg) / 2.0)
+            translation=(0.0, 0.0, self.camera.mount_height),
+            mat3x3=_camera_rotation(self.camera.tilt_deg)), static=True)
+        fx = self.camera.fx * width_px / self.camera.width  # the logged image's own pixels
         self._log(paths.ROBOT_CAMERA, rr.Pinhole(
             focal_length=fx, width=width_px, height=height_px, image_plane_distance=0.4,
             color=ROBOT_COLOR), static=True)
@@ -492,7 +487,7 @@ class RerunRecorder:
             self._log_camera(*mm.shape)
             self._camera_logged = True
         self._log(paths.CAMERA_DEPTH, rr.DepthImage(
-            mm, meter=1000.0, colormap="turbo", depth_range=(0.0, self.max_depth * 1000.0)))
+            mm, meter=1000.0, colormap="turbo", depth_range=(0.0, self.camera.max_depth * 1000.0)))
 
     def _log_rgb(self, rgb: np.ndarray) -> None:
         img = rr.Image(np.asarray(rgb, dtype=np.uint8), color_model="RGB")
