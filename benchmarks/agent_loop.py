@@ -60,34 +60,37 @@ for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS
 OVMM_BASELINE_STEPS_PER_S = 24.0  # home-robot OVMM heuristic baseline (reported figure)
 
 
-def timed(obj, name, bucket, cpu):
-    """Wrap ``obj.name`` to add its wall time to ``bucket[name]`` and CPU time to ``cpu[name]``."""
+def timed(obj, name, bucket, cpu=None):
+    """Wrap ``obj.name`` to add its wall time to ``bucket[name]`` and, with ``cpu``, the calling
+    thread's CPU time to ``cpu[name]`` (``thread_time``: ~2 us a call; the process-wide clock
+    sums every thread of the process and costs far more with the renderer's and numba's pools)."""
     fn = getattr(obj, name)
 
     def wrapper(*a, **k):
-        t, c = time.perf_counter(), time.process_time()
+        t = time.perf_counter()
+        c = time.thread_time() if cpu is not None else 0.0
         out = fn(*a, **k)
         bucket[name] += time.perf_counter() - t
-        cpu[name] += time.process_time() - c
+        if cpu is not None:
+            cpu[name] += time.thread_time() - c
         return out
 
     setattr(obj, name, wrapper)
 
 
 class TimedDetector:
-    """Wraps a detector and accumulates the wall and CPU time spent in it."""
+    """Wraps a detector and accumulates the wall time spent in it."""
 
     def __init__(self, det):
-        self.det, self.seconds, self.cpu_seconds = det, 0.0, 0.0
+        self.det, self.seconds = det, 0.0
 
     def reset(self, **kw):
         self.det.reset(**kw)
 
     def __call__(self, obs):
-        t, c = time.perf_counter(), time.process_time()
+        t = time.perf_counter()
         r = self.det(obs)
         self.seconds += time.perf_counter() - t
-        self.cpu_seconds += time.process_time() - c
         return r
 
 
@@ -179,10 +182,10 @@ def measure_agent(name: str, args, tmp: str) -> dict:
                 checked_distance=checked)
     bucket: dict = defaultdict(float)
     cpu: dict = defaultdict(float)
-    timed(sim, "step", bucket, cpu)
+    timed(sim, "step", bucket)
     if mapper is not None:
-        timed(mapper, "update", bucket, cpu)
-    timed(agent, "act", bucket, cpu)
+        timed(mapper, "update", bucket)
+    timed(agent, "act", bucket, cpu)  # act runs on this thread only (1 numba / torch thread)
     timed_det = TimedDetector(det)
     steps, loop, loop_cpu, wall = 0, 0.0, 0.0, 0.0
     outcomes = []
@@ -207,15 +210,12 @@ def measure_agent(name: str, args, tmp: str) -> dict:
         print(f"{name}: profile of {steps} steps (own time, top {args.top})")
         row["profile"] = profile_rows(prof, steps, args.top)
     bucket["detector"] = timed_det.seconds
-    cpu["detector"] = timed_det.cpu_seconds
     n = max(steps, 1)
-
-    def per_step(b: dict, total: float) -> dict:
-        per = {k: round(1000 * v / n, 3) for k, v in b.items()}
-        per["other_incl_coverage_metrics"] = round(1000 * total / n - sum(per.values()), 3)
-        return per
-
-    per, per_cpu = per_step(bucket, loop), per_step(cpu, loop_cpu)
+    per = {k: round(1000 * v / n, 3) for k, v in bucket.items()}
+    per["other_incl_coverage_metrics"] = round(1000 * loop / n - sum(per.values()), 3)
+    # CPU: the whole loop (process clock, twice an episode) and act (its thread's clock)
+    cpu_act = 1000 * cpu["act"] / n
+    per_cpu = {"act": round(cpu_act, 3), "fixed": round(1000 * loop_cpu / n - cpu_act, 3)}
     sps = steps / loop if loop > 0 else float("nan")
     row.update({
         "steps": steps,
@@ -225,7 +225,7 @@ def measure_agent(name: str, args, tmp: str) -> dict:
         "ms_per_step": per,
         "cpu_ms_per_step": per_cpu,
         "fixed_ms_per_step": round(sum(v for k, v in per.items() if k != "act"), 3),
-        "cpu_fixed_ms_per_step": round(sum(v for k, v in per_cpu.items() if k != "act"), 3),
+        "cpu_fixed_ms_per_step": per_cpu["fixed"],
         "s_per_episode": round(wall / max(args.episodes, 1), 2),
         "whole_episodes": not args.max_steps,
         "outcomes": outcomes,

@@ -108,6 +108,11 @@ def plot(res: dict, png: Path) -> None:
     axis = [run for run in res["runs"].values() if run["train_pairs"]
             and "init_checkpoint" in run and not run["init_checkpoint"] and run.get("skip", True)
             and run.get("augment", True) is not False]
+    # one training budget on this axis (the one most runs share), so that only the data varies
+    budgets = [max(r["global_step"] for r in run["epochs"]) for run in axis]
+    if budgets:
+        common = max(set(budgets), key=budgets.count)
+        axis = [run for run, b in zip(axis, budgets, strict=True) if b == common]
     pts = sorted(((run["train_pairs"], min(run["epochs"], key=lambda r: r["val_regret"]
                                            if r["val_regret"] is not None else r["mae"]))
                   for run in axis), key=lambda t: t[0])
