@@ -86,7 +86,10 @@ def plot(res: dict, png: Path) -> None:
     styles = ["-", "--", ":", "-.", (0, (5, 1)), (0, (1, 1)), (0, (3, 1, 1, 1)), (0, (8, 2))]
     ax = axes[0]
     polo_r = None
-    for (name, run), ls in zip(res["runs"].items(), styles, strict=False):
+    # training curves: runs evaluated at several checkpoints (single-checkpoint runs are the
+    # data-size axis on the right)
+    curves = {k: r for k, r in res["runs"].items() if len(r["epochs"]) > 1}
+    for (name, run), ls in zip(curves.items(), styles, strict=False):
         steps = [r["global_step"] for r in run["epochs"]]
         for b in ("beta=1", "beta=5"):
             ax.plot(steps, [r["regret_median"].get(b) for r in run["epochs"]], linestyle=ls,
@@ -110,6 +113,7 @@ def plot(res: dict, png: Path) -> None:
             and run.get("augment", True) is not False]
     # one training budget on this axis (the one most runs share), so that only the data varies
     budgets = [max(r["global_step"] for r in run["epochs"]) for run in axis]
+    common = None
     if budgets:
         common = max(set(budgets), key=budgets.count)
         axis = [run for run, b in zip(axis, budgets, strict=True) if b == common]
@@ -130,7 +134,8 @@ def plot(res: dict, png: Path) -> None:
         ax.text(0.5, 0.5, "one train-set size so far\n(runs with data.train_pairs=N go here)",
                 ha="center", va="center", transform=ax.transAxes)
     ax.set_xlabel("train pairs")
-    ax.set_title("selected checkpoint (best val regret) vs train pairs\n(from scratch, same steps)")
+    steps = f"{common:,} steps each" if common else "same steps"
+    ax.set_title(f"selected checkpoint (best val regret) vs train pairs\n(from scratch, {steps})")
     ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(png, dpi=110)
