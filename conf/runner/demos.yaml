@@ -1,0 +1,26 @@
+# Expert demonstrations for the RL baseline: FBE and POLo-R on train episodes, recorded in the RL
+# policy's observation (the ObsSpec of runner=train_rl) with the expert's action at every step.
+# One file per (expert, episode) under <run dir>/demos/; summary.json. Same command = resume.
+#   nice -n 10 python run.py runner=demos runner.episodes=20 runner.max_steps=500
+defaults:
+  - /agent@agents.fbe: fbe
+  - /agent@agents.polo_r: polo_r
+  - /runner@_global_.train_rl: train_rl  # not run: the source of the RL observation settings
+  - _self_
+
+_target_: runners.demos.DemosRunner
+sim: ${sim}
+detector: ${detector}
+mapper: ${mapper}
+experts: [fbe, polo_r]     # keys of agents (non-privileged agents only)
+output_dir: ${hydra:runtime.output_dir}
+episodes: 20               # the first N train episodes; every expert runs each
+shard: 0                   # run episodes i with i % num_shards == shard
+num_shards: 1
+max_steps: 500             # expert rollout limit
+checked_distance: 1.5      # m, coverage metric of the episode loop (not stored)
+obs_width: ${train_rl.obs_width}        # the RL policy's observation, as runner=train_rl builds it
+obs_height: ${train_rl.obs_height}
+obs_max_steps: ${train_rl.max_steps}    # the step fraction is relative to the training horizon
+progress: true
+seed: ${seed}

@@ -1,0 +1,229 @@
+"""``runner=demos``: expert demonstrations for the RL baseline, in the RL policy's observation.
+
+The experts (``runner.experts``: keys of ``runner.agents``, by default FBE and POLo-R, both
+non-privileged: they see only what the robot senses) run train-split episodes with the sim,
+detector and mapper of the config, exactly as ``runner=eval`` runs them
+(:func:`polo.episode.run_episode`, detector seeded per episode with
+:func:`polo.episode.episode_seed`). At every step the runner records the observation the RL policy
+would get there (:func:`polo.rl.obs.build_observation` with the :class:`polo.rl.obs.ObsSpec` of
+``runner=train_rl``: its ``obs_width`` / ``obs_height`` / ``max_steps`` and the camera's range)
+and the expert's action. One compressed file per (expert, episode),
+``<output_dir>/demos/<expert>/<episode_id>.npz`` (format: :mod:`polo.rl.demos`; read with
+:func:`polo.rl.demos.load_demos`), and ``summary.json`` (per expert: episodes, successful
+episodes, steps, bytes on disk; wall seconds and steps of the episodes this command ran).
+
+Resumable (files already there are skipped) and deterministic (the same command writes
+byte-identical files). ``shard``/``num_shards`` split the episodes over jobs writing into the
+same ``output_dir``.
+
+Measured cost (2 shared CPU cores, one process; ``polo/assets/rl/README.md``)::
+
+    python run.py runner=demos runner.episodes=20 runner.max_steps=500
+
+see the README's "Demonstrations" section for the figures.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from pathlib import Path
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from polo.episode import run_episode
+from polo.errors import ConfigError, check_int, check_range
+from polo.provenance import code_version
+from polo.rl.demos import read_demo, write_demo
+from polo.rl.obs import ObsSpec, build_observation
+from polo.scoring.polo import check_delta_above_prior
+
+log = logging.getLogger(__name__)
+
+
+def _fname(episode_id: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_." else "_" for c in str(episode_id))
+
+
+class DemoRecorder:
+    """A :class:`polo.types.Recorder` that keeps the RL observation and the action of each step."""
+
+    def __init__(self, spec: ObsSpec):
+        self.spec = spec
+        self.images: list[np.ndarray] = []
+        self.states: list[np.ndarray] = []
+        self.actions: list[int] = []
+        self._start = None
+        self._goal = ""
+
+    def start_episode(self, episode, house, truth) -> None:
+        self.images, self.states, self.actions = [], [], []
+        self._start, self._goal = None, episode.goal_category
+
+    def log_step(self, step, percept, action, info, metrics) -> None:
+        if self._start is None:
+            self._start = percept.obs.pose  # the episode start: the env's GPS origin
+        o = build_observation(self.spec, percept.obs, percept.detection, start=self._start,
+                              step=step, goal_category=self._goal)
+        self.images.append(o["image"])
+        self.states.append(o["state"])
+        self.actions.append(int(action))
+
+    def end_episode(self, result: dict) -> None:
+        return None
+
+
+class DemosRunner:
+    """Record expert demonstrations.
+
+    Args:
+        sim, detector, mapper: the instantiated components.
+        agents: name -> agent; ``experts`` picks which of them run.
+        experts: names of the experts to run, in order (keys of ``agents``).
+        output_dir: files go to ``output_dir/demos/<expert>/``; ``summary.json`` here.
+        episodes: the first ``episodes`` train episodes (every expert runs each of them).
+        shard, num_shards: this job runs episodes ``i`` with ``i % num_shards == shard``.
+        max_steps: episode length limit of the expert rollouts.
+        checked_distance: coverage metric distance of :func:`polo.episode.run_episode`.
+        obs_width, obs_height, obs_max_steps: the RL observation (``runner=train_rl``'s
+            ``obs_width``, ``obs_height`` and training horizon ``max_steps``).
+        progress: tqdm progress bar.
+        seed: salt of the per-episode seeds (as ``runner=eval``).
+        config: the resolved config (set by ``run.py``; not stored in the files).
+    """
+
+    def __init__(
+        self,
+        *,
+        sim,
+        detector,
+        mapper,
+        agents: dict,
+        experts: list[str],
+        output_dir: str,
+        episodes: int,
+        shard: int,
+        num_shards: int,
+        max_steps: int,
+        checked_distance: float,
+        obs_width: int,
+        obs_height: int,
+        obs_max_steps: int,
+        progress: bool,
+        seed: int,
+        config: dict | None = None,
+    ):
+        agents = dict(agents or {})
+        experts = list(experts or [])
+        if not experts:
+            raise ConfigError("runner.experts", "name at least one expert (keys of runner.agents)")
+        unknown = [k for k in experts if k not in agents]
+        if unknown:
+            raise ConfigError("runner.experts", f"unknown expert(s) {unknown}; runner.agents has "
+                              f"{sorted(agents)}")
+        if len(set(experts)) != len(experts):
+            raise ConfigError("runner.experts", f"{experts} names an expert twice")
+        for k in experts:
+            a = agents[k]
+            if not hasattr(a, "act") or not hasattr(a, "reset"):
+                raise ConfigError(f"runner.agents.{k}", f"{type(a).__name__} is not an agent")
+            if getattr(a, "needs_truth", False):
+                raise ConfigError(f"runner.agents.{k}", "is privileged (sees the ground truth); "
+                                  "demonstrations come from agents that see what the robot sees")
+            if getattr(a, "uses_maps", False) and mapper is None:
+                raise ConfigError("runner.mapper", f"expert {k!r} needs a mapper")
+            scorer = getattr(a, "scorer", None)
+            if scorer is not None and mapper is not None and hasattr(scorer, "delta"):
+                check_delta_above_prior(scorer, mapper.p0, f"runner.agents.{k}.scorer.delta")
+        self.episodes = check_int("runner.episodes", episodes, 1)
+        self.num_shards = check_int("runner.num_shards", num_shards, 1)
+        self.shard = check_int("runner.shard", shard, 0, self.num_shards - 1)
+        self.max_steps = check_int("runner.max_steps", max_steps, 1)
+        check_range("runner.checked_distance", checked_distance, 0, lo_open=True)
+        self.spec = ObsSpec(width=check_int("runner.obs_width", obs_width, 1),
+                            height=check_int("runner.obs_height", obs_height, 1),
+                            max_depth=float(sim.camera.max_depth),
+                            max_steps=check_int("runner.obs_max_steps", obs_max_steps, 1))
+        self.sim, self.detector, self.mapper = sim, detector, mapper
+        self.agents = {k: agents[k] for k in experts}
+        self.output_dir = Path(output_dir)
+        self.checked_distance = float(checked_distance)
+        self.progress = bool(progress)
+        self.seed = int(seed)
+        self.config = config or {}
+
+    @property
+    def demo_dir(self) -> Path:
+        return self.output_dir / "demos"
+
+    def path(self, expert: str, episode_id: str) -> Path:
+        return self.demo_dir / expert / f"{_fname(episode_id)}.npz"
+
+    def record(self, expert: str, episode) -> dict:
+        """Run ``expert`` on ``episode``; write its file; return the episode's result."""
+        rec = DemoRecorder(self.spec)
+        result = run_episode(sim=self.sim, detector=self.detector, mapper=self.mapper,
+                             agent=self.agents[expert], episode=episode,
+                             checked_distance=self.checked_distance, recorder=rec,
+                             max_steps=self.max_steps, seed=self.seed)
+        write_demo(self.path(expert, episode.episode_id), image=np.stack(rec.images),
+                   state=np.stack(rec.states), action=np.array(rec.actions),
+                   episode_id=episode.episode_id, expert=expert,
+                   goal_category=episode.goal_category, success=bool(result["success"]),
+                   spl=float(result["spl"]), steps=int(result["steps"]),
+                   code_version=code_version(), obs_spec=json.dumps(self.spec.to_dict()))
+        return result
+
+    def _summary_path(self) -> Path:
+        name = ("summary.json" if self.num_shards == 1
+                else f"summary-{self.shard:03d}-of-{self.num_shards:03d}.json")
+        return self.output_dir / name
+
+    def run(self) -> dict:
+        eps = self.sim.episodes("train", self.episodes)
+        mine = [e for i, e in enumerate(eps) if i % self.num_shards == self.shard]
+        jobs = [(x, e) for x in self.agents for e in mine]
+        todo = [(x, e) for x, e in jobs if not self.path(x, e.episode_id).exists()]
+        if len(todo) < len(jobs):
+            log.info("demos: resuming, %d of %d files there", len(jobs) - len(todo), len(jobs))
+        wall = {x: 0.0 for x in self.agents}
+        new = {x: {"episodes": 0, "steps": 0} for x in self.agents}
+        bar = tqdm(todo, desc="demos", unit="ep", disable=not self.progress, dynamic_ncols=True)
+        for expert, ep in bar:
+            t0 = time.perf_counter()
+            r = self.record(expert, ep)
+            wall[expert] += time.perf_counter() - t0
+            new[expert]["episodes"] += 1
+            new[expert]["steps"] += int(r["steps"])
+            bar.set_postfix(expert=expert, steps=r["steps"], success=int(r["success"]))
+        summary = {"episodes_requested": self.episodes, "max_steps": self.max_steps,
+                   "obs_spec": self.spec.to_dict(), "experts": {}}
+        for x in self.agents:
+            files = [self.path(x, e.episode_id) for e in mine]
+            metas = [read_demo(f) for f in files]
+            steps = sum(m["steps"] for m in metas)
+            size = sum(f.stat().st_size for f in files)
+            n_new = new[x]["steps"]
+            summary["experts"][x] = {
+                "episodes": len(metas),
+                "successful_episodes": int(sum(bool(m["success"]) for m in metas)),
+                "steps": int(steps),
+                "successful_steps": int(sum(m["steps"] for m in metas if m["success"])),
+                "bytes": int(size),
+                "bytes_per_step": size / steps if steps else None,
+                "new_episodes": new[x]["episodes"],
+                "new_steps": n_new,
+                "wall_s": round(wall[x], 2),
+                "s_per_step": round(wall[x] / n_new, 4) if n_new else None,
+            }
+        self.output_dir.mkdir(parents=True, exist_ok=True)
+        p = self._summary_path()
+        tmp = p.with_name(p.name + ".tmp")
+        tmp.write_text(json.dumps(summary, indent=1))
+        tmp.replace(p)
+        for x, s in summary["experts"].items():
+            log.info("demos %s: %d episodes (%d successful), %d steps, %d bytes", x,
+                     s["episodes"], s["successful_episodes"], s["steps"], s["bytes"])
+        return summary

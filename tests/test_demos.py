@@ -1,0 +1,149 @@
+"""Expert demonstrations for the RL baseline (issue 15, item 1): ``runner=demos`` and
+:func:`polo.rl.demos.load_demos`."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from polo.errors import ConfigError, DataFileError
+from polo.testing import config_node, make
+from polo.types import Action
+
+ROOT = Path(__file__).resolve().parent.parent
+os.environ.setdefault("MUJOCO_GL", "egl")
+pytest.importorskip("polo.sim.mujoco_sim", reason="simulator not available yet")
+
+SMALL = {"episodes": 2, "max_steps": 25, "progress": False}
+
+
+def demos_runner(output_dir, **kw):
+    return make("runner", ["runner=demos"], output_dir=str(output_dir), **{**SMALL, **kw})
+
+
+@pytest.fixture(scope="module")
+def first_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("demos_a")
+    runner = demos_runner(out)
+    summary = runner.run()
+    return runner, out, summary
+
+
+def test_files_shapes_actions_and_summary(first_run):
+    from polo.rl.demos import demo_files, read_demo
+    from polo.rl.obs import observation_space
+
+    runner, out, summary = first_run
+    files = demo_files(out / "demos")
+    assert {f.parent.name for f in files} == {"fbe", "polo_r"} and len(files) == 4
+    space = observation_space(runner.spec)
+    with np.load(files[0]) as z:
+        assert z["image"].dtype == np.uint8 and z["state"].dtype == np.float32
+        assert z["action"].dtype == np.int8
+    for f in files:
+        d = read_demo(f)
+        t = d["steps"]
+        assert 1 <= t <= SMALL["max_steps"]
+        assert d["image"].shape == (t, *space["image"].shape)
+        assert d["state"].shape == (t, *space["state"].shape)
+        pairs = zip(d["image"], d["state"], strict=True)
+        assert all(space.contains({"image": i, "state": s}) for i, s in pairs)
+        assert set(d["action"].tolist()) <= {int(a) for a in Action}
+        assert d["expert"] == f.parent.name and d["goal_category"]
+    for s in summary["experts"].values():
+        assert s["episodes"] == 2 and s["steps"] >= 2 and s["bytes"] > 0
+    assert (out / "summary.json").exists()
+
+
+def test_resume_skips_and_rerun_is_byte_identical(first_run, tmp_path):
+    from polo.rl.demos import demo_files
+
+    runner, out, _ = first_run
+    before = {f: f.stat().st_mtime_ns for f in demo_files(out / "demos")}
+    again = demos_runner(out).run()
+    assert all(s["new_episodes"] == 0 for s in again["experts"].values())
+    assert {f: f.stat().st_mtime_ns for f in demo_files(out / "demos")} == before
+    fresh = demos_runner(tmp_path).run()
+    assert all(s["new_episodes"] == 2 for s in fresh["experts"].values())
+    a = {f.relative_to(out): f.read_bytes() for f in demo_files(out / "demos")}
+    b = {f.relative_to(tmp_path): f.read_bytes() for f in demo_files(tmp_path / "demos")}
+    assert a == b
+
+
+def test_load_demos_round_trip_and_errors(first_run, tmp_path):
+    from polo.rl.demos import load_demos, read_demo, write_demo
+
+    _, out, _ = first_run
+    eps = load_demos(out / "demos", only_success=False)
+    assert len(eps) == 4
+    ok = load_demos(out / "demos")
+    assert all(e["success"] for e in ok) and len(ok) <= 4
+    e = eps[0]
+    assert e["image"].dtype == np.float32 and e["image"].max() <= 1.0
+    meta = {k: e[k] for k in ("episode_id", "expert", "goal_category", "success", "spl",
+                              "steps", "code_version")}
+    p = tmp_path / "x" / "e.npz"
+    write_demo(p, image=e["image"], state=e["state"], action=e["action"],
+               obs_spec="{}", **meta)
+    back = read_demo(p)
+    np.testing.assert_array_equal(back["image"], e["image"])  # quantized twice = once
+    np.testing.assert_array_equal(back["state"], e["state"])
+    np.testing.assert_array_equal(back["action"], e["action"])
+    bad = tmp_path / "y" / "bad.npz"
+    bad.parent.mkdir()
+    bad.write_bytes(b"not a zip")
+    with pytest.raises(DataFileError, match="bad.npz"):
+        load_demos(tmp_path)
+    with pytest.raises(DataFileError, match="missing.npz"):
+        read_demo(tmp_path / "missing.npz")
+    with pytest.raises(DataFileError, match="no demonstrations"):
+        load_demos(tmp_path / "nowhere")
+
+
+def test_first_observation_matches_the_env(first_run):
+    """The env seeds its detector with a salt drawn from its own RNG, the demos (like
+    ``runner=eval``) with ``episode_seed(id, seed)``: with the env's detector re-seeded as the
+    demos seed it, the env's observation builder gives the recorded first observation; without
+    it, depth and the detector-free state features still agree."""
+    from polo.episode import episode_seed
+    from polo.rl.demos import read_demo
+    from polo.rl.env import ObjectNavEnv
+    from polo.testing import env_params
+
+    runner, out, _ = first_run
+    ep = runner.sim.episodes("train", 1)[0]
+    d = read_demo(runner.path("fbe", ep.episode_id))
+    env = ObjectNavEnv(sim=runner.sim, detector=runner.detector, obs_spec=runner.spec,
+                       seed=runner.seed, **env_params(episodes=2))
+    obs, _ = env.reset(seed=0, options={"episode": ep})
+    tol = 0.5 / 255 + 1e-6
+    np.testing.assert_allclose(d["image"][0, 0], obs["image"][0], atol=tol)
+    detector_free = [0, 1, 2, 3, 4, 5, *range(7, len(obs["state"]))]
+    np.testing.assert_allclose(d["state"][0, detector_free], obs["state"][detector_free],
+                               atol=1e-6)
+    env.detector.reset(goal_category=ep.goal_category,
+                       receptacle_category=ep.receptacle_category,
+                       instance_categories=runner.sim.house.instance_categories(),
+                       camera=runner.sim.camera, seed=episode_seed(ep.episode_id, runner.seed))
+    full = env._observe(env.last_observation)
+    np.testing.assert_allclose(d["image"][0], full["image"], atol=tol)
+    np.testing.assert_allclose(d["state"][0], full["state"], atol=1e-6)
+
+
+def test_config_values_come_from_train_rl_and_bad_values_are_refused(tmp_path):
+    runner = config_node("runner", ["runner=demos"])
+    rl = config_node("runner", ["runner=train_rl"])
+    assert (runner["obs_width"], runner["obs_height"], runner["obs_max_steps"]) == (
+        rl["obs_width"], rl["obs_height"], rl["max_steps"])
+    for kw, key in (({"experts": ["nope"]}, "runner.experts"),
+                    ({"episodes": 0}, "runner.episodes"),
+                    ({"max_steps": 0}, "runner.max_steps"),
+                    ({"shard": 2, "num_shards": 2}, "runner.shard")):
+        with pytest.raises(ConfigError, match=key):
+            demos_runner(tmp_path, **kw)
+    oracle = make("agent", ["agent=oracle"])
+    with pytest.raises(ConfigError, match="privileged"):
+        demos_runner(tmp_path, agents={"oracle": oracle}, experts=["oracle"])
