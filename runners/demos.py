@@ -16,11 +16,12 @@ Resumable (files already there are skipped) and deterministic (the same command 
 byte-identical files). ``shard``/``num_shards`` split the episodes over jobs writing into the
 same ``output_dir``.
 
-Measured cost (2 shared CPU cores, one process; ``polo/assets/rl/README.md``)::
+Measured cost (``polo/assets/rl/README.md``, "Demonstrations"; 2 shared CPU cores, one process)::
 
     python run.py runner=demos runner.episodes=20 runner.max_steps=500
 
-see the README's "Demonstrations" section for the figures.
+FBE: 20 episodes, 6 successful, 7,038 steps, 268 bytes/step, 0.0125 s/step; POLo-R: 20
+episodes, 6 successful, 7,668 steps, 253 bytes/step, 0.0202 s/step (3.8 MB, ~4 min in all).
 """
 
 from __future__ import annotations
