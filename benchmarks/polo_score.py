@@ -41,7 +41,7 @@ from polo.scoring.kernels import visible_mask
 from polo.scoring.rayset import RaySet, build_traces
 from polo.scoring.reference import line_of_sight_set
 from polo.testing import config_node, make
-from polo.testing.grids import synthetic_house_grid
+from polo.testing.grids import exposed_faces, synthetic_house_grid
 from polo.types import GridSpec2D, ScoringGrid
 
 
@@ -171,27 +171,13 @@ class Open3DPeer:
         return out
 
 
-def exposed_faces(state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Triangles (cell units, x y z) of the faces between occupied and non-occupied voxels."""
-    occ = state == ScoringGrid.OCCUPIED
-    pad = np.pad(occ, 1)
-    verts, tris, n = [], [], 0
-    for axis, wa in ((0, 2), (1, 1), (2, 0)):  # array axis (z, y, x) -> world axis
-        for sign in (-1, 1):
-            nb = np.roll(pad, -sign, axis=axis)[1:-1, 1:-1, 1:-1]
-            k, y, x = np.nonzero(occ & ~nb)
-            base = np.stack([x, y, k], 1).astype(np.float64)
-            base[:, wa] += 1.0 if sign > 0 else 0.0
-            u, v = [a for a in (0, 1, 2) if a != wa]
-            quad = np.repeat(base[:, None, :], 4, 1)
-            for ci, (cu, cv) in enumerate(((0, 0), (1, 0), (1, 1), (0, 1))):
-                quad[:, ci, u] += cu
-                quad[:, ci, v] += cv
-            verts.append(quad.reshape(-1, 3))
-            idx = n + 4 * np.arange(len(base))[:, None]
-            tris.append(np.concatenate([idx + [0, 1, 2], idx + [0, 2, 3]], 0))
-            n += 4 * len(base)
-    return np.concatenate(verts).astype(np.float32), np.concatenate(tris).astype(np.int32)
+def _peer_sums(peer, grid: ScoringGrid, cells: np.ndarray, rs: RaySet, delta: float) -> np.ndarray:
+    """(explore, exploit) of each cell from a peer's visible-voxel mask."""
+    return np.array([
+        _sums_from_mask(peer.visible(grid, int(y), int(x)), grid, int(y), int(x),
+                        rs.camera_height, delta)
+        for y, x in cells
+    ])
 
 
 def _rel(a: np.ndarray, b: np.ndarray) -> float:
@@ -379,38 +365,14 @@ def main() -> None:
     marcher = TorchMarcher(rs)
     marcher.visible(grid, int(sub[0, 0]), int(sub[0, 1]))  # warm up
     t0 = time.perf_counter()
-    m_sums = np.array(
-        [
-            _sums_from_mask(
-                marcher.visible(grid, int(y), int(x)),
-                grid,
-                int(y),
-                int(x),
-                rs.camera_height,
-                scorer.delta,
-            )
-            for y, x in sub
-        ]
-    )
+    m_sums = _peer_sums(marcher, grid, sub, rs, scorer.delta)
     per_marcher = (time.perf_counter() - t0) / len(sub)
 
     t0 = time.perf_counter()
     peer = Open3DPeer(grid, rs)
     build_o3d = time.perf_counter() - t0
     t0 = time.perf_counter()
-    o_sums = np.array(
-        [
-            _sums_from_mask(
-                peer.visible(grid, int(y), int(x)),
-                grid,
-                int(y),
-                int(x),
-                rs.camera_height,
-                scorer.delta,
-            )
-            for y, x in sub
-        ]
-    )
+    o_sums = _peer_sums(peer, grid, sub, rs, scorer.delta)
     per_o3d = (time.perf_counter() - t0) / len(sub)
     cast_share = peer.cast_s / len(sub)
 

@@ -14,6 +14,7 @@ from polo.scoring.kernels import visible_mask
 from polo.scoring.rayset import azimuth_directions, build_traces
 from polo.scoring.reference import first_hits, line_of_sight_set, reference_sums, visible_set
 from polo.testing import make
+from polo.testing.grids import exposed_faces
 from polo.types import GridSpec2D, ScoringGrid
 
 U, F, O = ScoringGrid.UNKNOWN, ScoringGrid.FREE, ScoringGrid.OCCUPIED
@@ -210,39 +211,12 @@ def test_azimuths_closed_under_rotation():
     np.testing.assert_array_equal(d[0], [1.0, 0.0])
 
 
-def _box_mesh(state: np.ndarray):
-    """Triangles of the faces between occupied and non-occupied voxels (cell units, x y z)."""
-    occ = state == O
-    pad = np.pad(occ, 1)
-    verts, tris = [], []
-    n = 0
-    # axis in array order (z, y, x) -> world coordinate index (2, 1, 0)
-    for axis, wa in ((0, 2), (1, 1), (2, 0)):
-        for sign in (-1, 1):
-            nb = np.roll(pad, -sign, axis=axis)[1:-1, 1:-1, 1:-1]
-            k, y, x = np.nonzero(occ & ~nb)
-            base = np.stack([x, y, k], 1).astype(np.float64)
-            base[:, wa] += 1.0 if sign > 0 else 0.0
-            u, v = [a for a in (0, 1, 2) if a != wa]
-            corners = [(0, 0), (1, 0), (1, 1), (0, 1)]
-            quad = np.repeat(base[:, None, :], 4, 1)
-            for ci, (cu, cv) in enumerate(corners):
-                quad[:, ci, u] += cu
-                quad[:, ci, v] += cv
-            m = len(base)
-            verts.append(quad.reshape(-1, 3))
-            idx = n + 4 * np.arange(m)[:, None]
-            tris.append(np.concatenate([idx + [0, 1, 2], idx + [0, 2, 3]], 0))
-            n += 4 * m
-    return np.concatenate(verts).astype(np.float32), np.concatenate(tris).astype(np.int32)
-
-
 def test_visibility_agrees_with_open3d():
     o3d = pytest.importorskip("open3d")
     grid = room()
     scorer = polo(n_azimuth=96, n_elevation=24, range_m=3.5)
     rs = scorer.rayset(grid)
-    verts, tris = _box_mesh(grid.state)
+    verts, tris = exposed_faces(grid.state)
     scene = o3d.t.geometry.RaycastingScene()
     mesh = o3d.t.geometry.TriangleMesh()
     mesh.vertex.positions = o3d.core.Tensor(verts)

@@ -241,7 +241,7 @@ def uses_beta(record: dict, legacy_beta_free=()) -> bool:
     ``legacy_beta_free``, the names of the agents known to ignore beta."""
     if "uses_beta" in record:
         return bool(record["uses_beta"])
-    return str(record.get("agent", "?")) not in set(legacy_beta_free)
+    return str(record.get("agent", "?")) not in legacy_beta_free
 
 
 def build_table(sweep_dir: str | Path, *, exclude: str | Path | None = None,
@@ -250,6 +250,7 @@ def build_table(sweep_dir: str | Path, *, exclude: str | Path | None = None,
     """Group every run dir's episodes into rows (shards merged, duplicate episode ids dropped).
     Rows of agents that ignore beta (:func:`uses_beta`: Max Coverage, Max Object Prob., FBE, ...)
     carry none, whatever ``agent.beta`` the run recorded (and it does not set their rows apart)."""
+    legacy_beta_free = frozenset(legacy_beta_free)
     sweep_dir = Path(sweep_dir)
     runs = find_run_dirs(sweep_dir, Path(exclude) if exclude else None)
     rows: dict[tuple, Row] = {}

@@ -80,3 +80,26 @@ def synthetic_house_grid(
     navigable = ~binary_dilation(obstacle, iterations=2) & ~far
     grid = ScoringGrid(state=state, prob=prob, grid=GridSpec2D(0.0, 0.0, resolution, n, n))
     return grid, navigable
+
+
+def exposed_faces(state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Triangles (cell units, x y z) of the faces between occupied and non-occupied voxels."""
+    occ = state == ScoringGrid.OCCUPIED
+    pad = np.pad(occ, 1)
+    verts, tris, n = [], [], 0
+    for axis, wa in ((0, 2), (1, 1), (2, 0)):  # array axis (z, y, x) -> world axis
+        for sign in (-1, 1):
+            nb = np.roll(pad, -sign, axis=axis)[1:-1, 1:-1, 1:-1]
+            k, y, x = np.nonzero(occ & ~nb)
+            base = np.stack([x, y, k], 1).astype(np.float64)
+            base[:, wa] += 1.0 if sign > 0 else 0.0
+            u, v = [a for a in (0, 1, 2) if a != wa]
+            quad = np.repeat(base[:, None, :], 4, 1)
+            for ci, (cu, cv) in enumerate(((0, 0), (1, 0), (1, 1), (0, 1))):
+                quad[:, ci, u] += cu
+                quad[:, ci, v] += cv
+            verts.append(quad.reshape(-1, 3))
+            idx = n + 4 * np.arange(len(base))[:, None]
+            tris.append(np.concatenate([idx + [0, 1, 2], idx + [0, 2, 3]], 0))
+            n += 4 * len(base)
+    return np.concatenate(verts).astype(np.float32), np.concatenate(tris).astype(np.int32)
