@@ -23,7 +23,7 @@ def sim():
 
 def test_house_is_pinned(sim) -> None:
     house = sim.house_for_seed(0)
-    assert _sha(house.mjcf) == "e9989d7a9cd01eac"
+    assert _sha(house.mjcf) == "a6e3e292340f3f93"  # camera pose / FOV left to sim.camera
     assert _sha(repr(house.instances)) == "3d89ad559ce54271"
     assert _sha(repr((house.rooms, house.doors))) == "6b37e47d0d1699f2"
 

@@ -145,7 +145,9 @@ def house_mjcf(
         "  <worldbody>",
         f'    <light name="sun" directional="true" pos="{cx:.3f} {cy:.3f} 10" dir="0.3 0.2 -1"'
         ' diffuse="0.25 0.25 0.25" specular="0 0 0" castshadow="false"/>',
-        '    <camera name="robot_camera" pos="0 0 1.31" fovy="54"/>',
+        # pose and field of view come from sim.camera: set on every render and when the GL
+        # camera is made (polo.sim.cameras), so the MJCF restates neither
+        '    <camera name="robot_camera"/>',
     ]
     for iid, inst in instances.items():
         parts = []
