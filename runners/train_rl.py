@@ -1,6 +1,20 @@
-"""``runner=train_rl``: train the RL baseline with PPO (stable-baselines3) on ``polo/ObjectNav-v0``.
+"""``runner=train_rl``: train the RL baseline on ``polo/ObjectNav-v0``: behaviour cloning on
+expert demonstrations, then PPO fine-tuning (sb3-contrib's RecurrentPPO, an LSTM policy).
 
-    nice -n 10 python run.py runner=train_rl runner.total_timesteps=100000
+    nice -n 10 python run.py runner=train_rl runner.bc.demos_dir=<runner=demos run dir>/demos
+
+The phases (PIRLNav's recipe, Ramrakhya et al. 2023, at this project's scale):
+
+1. **Behaviour cloning** (``runner.bc``, :mod:`polo.rl.bc`) of the actor on the demonstrations of
+   ``runner=demos``, when ``runner.bc.demos_dir`` is set; saved as ``checkpoints/bc.zip``.
+2. **Critic warm-up**: the first ``critic_warmup_steps`` PPO timesteps train the critic alone (the
+   actor's parameters are frozen), so the first policy updates follow a value function that has
+   seen the cloned policy's returns instead of a random one.
+3. **PPO** on the habitat-style reward (``polo.rl.env``) for the rest of ``total_timesteps``.
+
+Every ``eval_every`` PPO timesteps (and once after cloning) the policy runs ``eval_episodes``
+episodes of ``eval_split`` (sampling its actions, as ``agent=rl`` does); those rows give the
+learning curve.
 
 Every worker process builds its own simulator and detector (the evaluation components,
 ``sim=...`` / ``detector=...`` apply): the runner turns their configs into picklable factories
@@ -34,6 +48,10 @@ from polo.rl.obs import ObsSpec
 log = logging.getLogger(__name__)
 
 CHECKPOINT_RE = re.compile(r"^ppo_(\d+)\.zip$")
+BC_CHECKPOINT = "bc.zip"
+# keys of runner.bc: the BCParams fields plus the demonstrations directory
+BC_KEYS = ("demos_dir", "epochs", "learning_rate", "batch_episodes", "seq_len", "stop_weight",
+           "val_fraction", "failed", "max_grad_norm")
 
 
 @dataclass(frozen=True)
@@ -150,32 +168,106 @@ def read_train_log(path: Path) -> list[dict]:
 
 
 def plot_training_curve(log_path: str | Path, out_path: str | Path, title: str = "") -> None:
-    """Mean episode reward and success rate (last 100 episodes) against timesteps."""
+    """The learning curve against environment steps, BC and PPO phases marked.
+
+    Top: success on the evaluation episodes (``eval`` rows) and the training episodes' success
+    (last 100). Bottom: mean episode reward, evaluation and training. Environment steps count the
+    demonstrations' steps (the experts' episodes the cloning learned from) and then PPO's.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rows = [r for r in read_train_log(Path(log_path)) if r.get("train/ep_rew_mean") is not None]
-    fig, ax1 = plt.subplots(figsize=(6.4, 3.6), dpi=120)
-    if rows:
-        t = [r["timesteps"] for r in rows]
-        ax1.plot(
-            t, [r["train/ep_rew_mean"] for r in rows], color="tab:blue", label="episode reward"
-        )
-        ax2 = ax1.twinx()
-        ax2.plot(
-            t, [100 * r["train/success"] for r in rows], color="tab:orange", label="success (%)"
-        )
-        ax2.set_ylabel("success (%)", color="tab:orange")
-        ax2.set_ylim(0, max(5.0, 110 * max(r["train/success"] or 0.0 for r in rows)))
-    ax1.set_xlabel("timesteps")
-    ax1.set_ylabel("mean episode reward (last 100)", color="tab:blue")
-    ax1.set_title(title or "PPO on polo/ObjectNav-v0")
-    ax1.grid(alpha=0.3)
+    rows = read_train_log(Path(log_path))
+    bc_steps = max((int(r.get("bc_demo_env_steps", 0)) for r in rows if r.get("phase") == "bc"),
+                   default=0)
+
+    def x(r):
+        return r.get("env_steps", bc_steps + int(r.get("timesteps", 0)))
+
+    train = [r for r in rows if r.get("train/ep_rew_mean") is not None]
+    evals = sorted((r for r in rows if r.get("eval/success") is not None), key=x)
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7.0, 5.6), dpi=120, sharex=True)
+    for ax in (ax1, ax2):
+        if bc_steps:
+            ax.axvspan(0, bc_steps, color="tab:green", alpha=0.08)
+        ax.grid(alpha=0.3)
+    if bc_steps:
+        ax1.text(bc_steps / 2, 1.0, "behaviour cloning\n(demonstration steps)", ha="center",
+                 va="top", fontsize=8, transform=ax1.get_xaxis_transform())
+        ax1.axvline(bc_steps, color="tab:green", lw=0.8)
+        ax2.axvline(bc_steps, color="tab:green", lw=0.8)
+    warm = max((int(r.get("critic_warmup_steps", 0)) for r in rows), default=0)
+    if warm:
+        for ax in (ax1, ax2):
+            ax.axvspan(bc_steps, bc_steps + warm, color="tab:gray", alpha=0.10)
+        ax1.text(bc_steps + warm / 2, 0.86, "critic\nwarm-up", ha="center", va="top", fontsize=7,
+                 transform=ax1.get_xaxis_transform())
+    if evals:
+        n = evals[-1].get("eval/episodes", "")
+        ax1.plot([x(r) for r in evals], [100 * r["eval/success"] for r in evals], "o-",
+                 color="tab:red", label=f"eval success ({evals[0].get('eval/split', 'val')}, "
+                 f"{n} episodes)")
+        ax2.plot([x(r) for r in evals], [r["eval/reward"] for r in evals], "o-", color="tab:red",
+                 label="eval episode reward")
+    if train:
+        ax1.plot([x(r) for r in train], [100 * (r["train/success"] or 0.0) for r in train],
+                 color="tab:orange", alpha=0.8, label="training success (last 100 episodes)")
+        ax2.plot([x(r) for r in train], [r["train/ep_rew_mean"] for r in train],
+                 color="tab:blue", alpha=0.8, label="training episode reward (last 100)")
+    ax1.set_ylabel("success (%)")
+    ax1.set_ylim(bottom=0)
+    ax2.set_ylabel("episode reward")
+    ax2.set_xlabel("environment steps (demonstrations, then PPO)")
+    for ax in (ax1, ax2):
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7, loc="lower right")
+    ax1.set_title(title or "RL baseline on polo/ObjectNav-v0: behaviour cloning, then PPO")
     fig.tight_layout()
     fig.savefig(out_path)
     plt.close(fig)
+
+
+def evaluate_policy(model, env, episodes: list, *, seed: int, deterministic: bool = False) -> dict:
+    """Run ``model`` (recurrent or not) on the given :class:`EpisodeSpec` s of ``env`` (an
+    :class:`ObjectNavEnv`), sampling actions unless ``deterministic``; success rate, mean reward
+    and mean length."""
+    import torch
+
+    from polo.rl.policy import is_recurrent
+
+    recurrent = is_recurrent(model)
+    succ, rew, length = [], [], []
+    env.reset(seed=seed)
+    with torch.random.fork_rng():  # action sampling seeded here; training's RNG untouched
+        torch.manual_seed(seed)
+        for ep in episodes:
+            out = _run_one(model, env, ep, recurrent, deterministic)
+            succ.append(out[0])
+            rew.append(out[1])
+            length.append(out[2])
+    return {"eval/success": float(np.mean(succ)), "eval/reward": float(np.mean(rew)),
+            "eval/ep_len": float(np.mean(length)), "eval/episodes": len(episodes)}
+
+
+def _run_one(model, env, ep, recurrent: bool, deterministic: bool) -> tuple[bool, float, int]:
+    """One episode: (success, return, steps)."""
+    obs, _ = env.reset(options={"episode": ep})
+    state, start, total, done, n, info = None, np.ones(1, dtype=bool), 0.0, False, 0, {}
+    while not done:
+        batch = {k: v[None] for k, v in obs.items()}
+        if recurrent:
+            action, state = model.predict(batch, state=state, episode_start=start,
+                                          deterministic=deterministic)
+            start = np.zeros(1, dtype=bool)
+        else:
+            action, _ = model.predict(batch, deterministic=deterministic)
+        obs, r, term, trunc, info = env.step(int(action[0]))
+        total += r
+        n += 1
+        done = term or trunc
+    return bool(info.get("success")), total, n
 
 
 def _make_callback(runner: TrainRLRunner, start_steps: int, t_start: float, wall_offset: float):
@@ -188,10 +280,12 @@ def _make_callback(runner: TrainRLRunner, start_steps: int, t_start: float, wall
             super().__init__()
             self.bar = None
             self.next_ckpt = (start_steps // runner.checkpoint_every + 1) * runner.checkpoint_every
+            self.next_eval = (start_steps // runner.eval_every + 1) * runner.eval_every
 
         def _on_training_start(self) -> None:
             from tqdm.auto import tqdm
 
+            runner.freeze_actor(self.model, self.model.num_timesteps < runner.critic_warmup_steps)
             self.bar = tqdm(
                 total=runner.total_timesteps,
                 initial=start_steps,
@@ -218,7 +312,12 @@ def _make_callback(runner: TrainRLRunner, start_steps: int, t_start: float, wall
             return True
 
         def _on_rollout_end(self) -> None:
+            n = self.model.num_timesteps
+            runner.freeze_actor(self.model, n <= runner.critic_warmup_steps)
             row = runner.rollout_metrics(self.model, wall_offset + time.time() - t_start)
+            if runner.eval_episodes and n >= self.next_eval:
+                row.update(runner.evaluate(self.model))
+                self.next_eval = (n // runner.eval_every + 1) * runner.eval_every
             runner.append_log(row)
             if self.bar is not None and row.get("train/ep_rew_mean") is not None:
                 self.bar.set_postfix(
@@ -243,9 +342,19 @@ class TrainRLRunner:
         n_envs: parallel environments; ``vec_env`` "subproc" runs each in its own process
             (``start_method`` forkserver/spawn/fork), "dummy" runs them in this process.
         obs_width, obs_height: size of the downsampled depth / goal-mask images.
-        init_stop_bias: added to the initial STOP logit; with a uniform initial policy a quarter
-            of all actions would end the episode, and the agent would hardly ever move far
-            enough to learn from the geodesic reward.
+        algo: "recurrent_ppo" (sb3-contrib RecurrentPPO, LSTM policy) or "ppo" (memory-less);
+            lstm_hidden_size: the LSTMs' width.
+        bc: behaviour-cloning node: ``demos_dir`` (a ``runner=demos`` ``demos/`` dir, relative
+            to the launch directory; null = no cloning) and the fields of
+            :class:`polo.rl.bc.BCParams`.
+        critic_warmup_steps: first PPO timesteps that train the critic only (actor frozen).
+        eval_split, eval_episodes, eval_every: the learning curve's evaluation, every
+            ``eval_every`` PPO timesteps and after cloning, on the first ``eval_episodes``
+            episodes of ``eval_split`` (0 = none).
+        init_stop_bias: added to the initial STOP logit of a policy trained from scratch (not
+            after cloning); with a uniform initial policy a quarter of all actions would end the
+            episode, and the agent would hardly ever move far enough to learn from the geodesic
+            reward.
         resume: continue from the newest checkpoint in ``output_dir`` (False refuses a directory
             that already holds checkpoints, so no run overwrites another).
         checkpoint_every: timesteps between checkpoints; ``keep_checkpoints`` newest are kept.
@@ -272,6 +381,13 @@ class TrainRLRunner:
         start_method: str,
         obs_width: int,
         obs_height: int,
+        algo: str,
+        lstm_hidden_size: int,
+        bc: Mapping | None,
+        critic_warmup_steps: int,
+        eval_split: str,
+        eval_episodes: int,
+        eval_every: int,
         init_stop_bias: float,
         resume: bool,
         checkpoint_every: int,
@@ -296,6 +412,24 @@ class TrainRLRunner:
             raise ConfigError("runner.batch_size", f"{self.ppo.batch_size} exceeds n_steps * "
                               f"n_envs = {self.ppo.n_steps * n_envs}")
         check_range("runner.init_stop_bias", init_stop_bias, -20, 20)
+        from polo.rl.bc import BCParams
+        from polo.rl.policy import ALGORITHMS
+
+        check_choice("runner.algo", algo, ALGORITHMS)
+        check_int("runner.lstm_hidden_size", lstm_hidden_size, 1)
+        bc = dict(_plain(bc) or {})
+        unknown = sorted(set(bc) - set(BC_KEYS))
+        if unknown:
+            raise ConfigError(f"runner.bc.{unknown[0]}", f"unknown key; runner.bc takes {BC_KEYS}")
+        self.demos_dir = bc.pop("demos_dir", None)
+        self.bc = build_params(BCParams, bc, "runner.bc") if self.demos_dir else None
+        if self.demos_dir and algo != "recurrent_ppo":
+            raise ConfigError("runner.bc.demos_dir", "behaviour cloning needs runner.algo="
+                              "recurrent_ppo")
+        check_int("runner.critic_warmup_steps", critic_warmup_steps, 0)
+        check_choice("runner.eval_split", eval_split, ("train", "val", "test"))
+        check_int("runner.eval_episodes", eval_episodes, 0)
+        check_int("runner.eval_every", eval_every, 1)
         check_int("runner.checkpoint_every", checkpoint_every, 1)
         check_int("runner.keep_checkpoints", keep_checkpoints, 1)
         if max_wall_s is not None:
@@ -317,6 +451,12 @@ class TrainRLRunner:
         self.vec_env, self.start_method = vec_env, start_method
         self.obs_spec = ObsSpec(width=int(obs_width), height=int(obs_height),
                                 max_depth=self._max_depth(), max_steps=self.env_params.max_steps)
+        self.algo, self.lstm_hidden_size = algo, int(lstm_hidden_size)
+        self.critic_warmup_steps = int(critic_warmup_steps)
+        self.eval_split, self.eval_episodes = eval_split, int(eval_episodes)
+        self.eval_every = int(eval_every)
+        self._eval_env = None
+        self.bc_demo_env_steps = 0
         self.init_stop_bias = float(init_stop_bias)
         self.resume = bool(resume)
         self.checkpoint_every, self.keep_checkpoints = int(checkpoint_every), int(keep_checkpoints)
@@ -364,8 +504,7 @@ class TrainRLRunner:
                 step=row["timesteps"],
             )
 
-    @staticmethod
-    def rollout_metrics(model, wall_s: float) -> dict:
+    def rollout_metrics(self, model, wall_s: float) -> dict:
         """Episode statistics over the last 100 episodes, plus PPO's latest update losses."""
         eps = list(model.ep_info_buffer)
 
@@ -374,7 +513,11 @@ class TrainRLRunner:
             return float(np.mean(vals)) if vals else None
 
         row = {
+            "phase": "ppo",
             "timesteps": int(model.num_timesteps),
+            "env_steps": self.bc_demo_env_steps + int(model.num_timesteps),
+            "critic_warmup_steps": self.critic_warmup_steps,
+            "actor_frozen": bool(getattr(model, "_polo_actor_frozen", False)),
             "wall_s": round(wall_s, 2),
             "train/ep_rew_mean": mean("r"),
             "train/ep_len_mean": mean("l"),
@@ -394,6 +537,63 @@ class TrainRLRunner:
                 row[f"train/{key}"] = float(v)
         return row
 
+    # -- phases ------------------------------------------------------------------------------
+    @staticmethod
+    def freeze_actor(model, frozen: bool) -> None:
+        """Freeze (or release) the actor's parameters: PPO then trains the critic alone."""
+        if not hasattr(model.policy, "lstm_actor") or \
+                getattr(model, "_polo_actor_frozen", False) == frozen:
+            return
+        from polo.rl.bc import actor_parameters
+
+        for p in actor_parameters(model.policy):
+            p.requires_grad_(not frozen)
+        model._polo_actor_frozen = frozen
+        log.info("train_rl: actor %s at %d timesteps", "frozen (critic warm-up)" if frozen
+                 else "released", model.num_timesteps)
+
+    def evaluate(self, model) -> dict:
+        """The learning curve's evaluation: ``eval_episodes`` of ``eval_split``, in-process."""
+        from polo.rl.env import ObjectNavEnv
+
+        if self._eval_env is None:
+            params = {**asdict(self.env_params), "split": self.eval_split,
+                      "episodes": self.eval_episodes}
+            self._eval_env = ObjectNavEnv(seed=self.seed, obs_spec=self.obs_spec.to_dict(),
+                                          **params, **env_components(self.sim, self.detector))
+        t = time.time()
+        out = evaluate_policy(model, self._eval_env, self._eval_env.pool, seed=self.seed)
+        out.update({"eval/split": self.eval_split, "eval/wall_s": round(time.time() - t, 1)})
+        log.info("train_rl: eval at %d timesteps: success %.2f, reward %.2f (%.0f s)",
+                 model.num_timesteps, out["eval/success"], out["eval/reward"],
+                 out["eval/wall_s"])
+        return out
+
+    def behaviour_clone(self, model) -> dict:
+        """Phase 1: clone the demonstrations into ``model``'s actor; log one row per epoch."""
+        from polo.rl.bc import behaviour_clone
+        from polo.rl.demos import load_demos
+
+        demos = load_demos(self.demos_dir, only_success=False)
+        for d in demos:
+            spec = ObsSpec.from_dict(d["obs_spec"])
+            if spec != self.obs_spec:
+                raise ConfigError("runner.bc.demos_dir", f"{self.demos_dir}: demonstration "
+                                  f"{d['expert']}/{d['episode_id']} was recorded with "
+                                  f"{spec}, the policy observes {self.obs_spec}")
+        t = time.time()
+        kept = [r for r in read_train_log(self.log_path)
+                if r.get("phase") not in ("bc", "bc_epoch")]
+        self.log_path.write_text("".join(json.dumps(r) + "\n" for r in kept))
+        log.info("train_rl: behaviour cloning on %d demonstrations from %s", len(demos),
+                 self.demos_dir)
+        summary = behaviour_clone(
+            model.policy, demos, self.bc, seed=self.seed, progress=self.progress,
+            on_epoch=lambda row: self.append_log({"phase": "bc_epoch", "timesteps": 0,
+                                                  "env_steps": 0, **row}))
+        summary["bc_wall_s"] = round(time.time() - t, 1)
+        return summary
+
     # -- main --------------------------------------------------------------------------------
     def _make_vec_env(self, obs_spec):
         from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
@@ -411,18 +611,59 @@ class TrainRLRunner:
             return float(cam.get("max_depth", 10.0)) if isinstance(cam, Mapping) else 10.0
         return float(self.sim.camera.max_depth)
 
+    def _build_model(self, vec, found, obs_spec):
+        """The model to train on: resumed from the newest PPO checkpoint, else the cloned policy
+        (``checkpoints/bc.zip``, made here on the first run with demonstrations), else new."""
+        import torch
+
+        from polo.rl.policy import SPEC_ATTRIBUTE, algorithm_class, load_policy, policy_kwargs
+        from polo.types import Action
+
+        bc_path = self.checkpoint_dir / BC_CHECKPOINT
+        if found is None and self.bc is not None and bc_path.is_file():
+            found = (0, bc_path)
+        if found is not None:
+            ckpt = found[1]
+            log.info("train_rl: resuming from %s", ckpt)
+            model, spec = load_policy(ckpt, device=self.device, env=vec)
+            if spec != obs_spec:
+                raise ConfigError("runner.resume", f"{ckpt} was trained with another "
+                                  "observation spec; choose another hydra.run.dir")
+            self.bc_demo_env_steps = int(getattr(model, "polo_bc", {}).get("bc_demo_env_steps",
+                                                                            0))
+            return model
+        kwargs = dict(policy="MultiInputLstmPolicy" if self.algo == "recurrent_ppo"
+                      else "MultiInputPolicy", env=vec, seed=self.seed, device=self.device,
+                      verbose=0, policy_kwargs=policy_kwargs(self.algo, self.lstm_hidden_size),
+                      **asdict(self.ppo))
+        model = algorithm_class(self.algo)(**kwargs)
+        setattr(model, SPEC_ATTRIBUTE, obs_spec.to_dict())
+        if self.bc is None:
+            with torch.no_grad():
+                model.policy.action_net.bias[int(Action.STOP)] += self.init_stop_bias
+            return model
+        summary = self.behaviour_clone(model)
+        self.bc_demo_env_steps = summary["bc_demo_env_steps"]
+        model.polo_bc = summary
+        row = {"phase": "bc", "timesteps": 0, "env_steps": self.bc_demo_env_steps, **summary}
+        if self.eval_episodes:
+            row.update(self.evaluate(model))
+        self.append_log(row)
+        self.checkpoint_dir.mkdir(parents=True, exist_ok=True)
+        tmp = bc_path.with_suffix(".zip.tmp")
+        model.save(tmp)
+        os.replace(tmp, bc_path)
+        return model
+
     def run(self) -> dict:
         import torch
-        from stable_baselines3 import PPO
         from stable_baselines3.common.logger import configure
-
-        from polo.rl.policy import SPEC_ATTRIBUTE, load_policy, policy_kwargs
-        from polo.types import Action
 
         torch.set_num_threads(self.torch_threads)
         self.output_dir.mkdir(parents=True, exist_ok=True)
         found = latest_checkpoint(self.checkpoint_dir)
-        if found is not None and not self.resume:
+        if (found is not None or (self.checkpoint_dir / BC_CHECKPOINT).is_file()) \
+                and not self.resume:
             raise ConfigError(
                 "runner.resume",
                 f"{self.output_dir} already holds checkpoints; "
@@ -445,35 +686,15 @@ class TrainRLRunner:
         model = None
         t0 = time.time()
         try:
-            if found is not None:
-                steps, ckpt = found
-                log.info("train_rl: resuming from %s", ckpt)
-                model, spec = load_policy(ckpt, device=self.device, env=vec)
-                if spec != obs_spec:
-                    raise ConfigError(
-                        "runner.resume",
-                        f"{ckpt} was trained with another "
-                        "observation spec; choose another hydra.run.dir",
-                    )
-            else:
-                model = PPO(
-                    "MultiInputPolicy",
-                    vec,
-                    policy_kwargs=policy_kwargs(),
-                    seed=self.seed,
-                    device=self.device,
-                    verbose=0,
-                    **asdict(self.ppo),
-                )
-                setattr(model, SPEC_ATTRIBUTE, obs_spec.to_dict())
-                with torch.no_grad():
-                    model.policy.action_net.bias[int(Action.STOP)] += self.init_stop_bias
+            model = self._build_model(vec, found, obs_spec)
             model.set_logger(configure(None, []))
             start = int(model.num_timesteps)
             # rows logged after the checkpoint we resume from belong to lost progress
-            rows = [r for r in read_train_log(self.log_path) if r["timesteps"] <= start]
+            rows = [r for r in read_train_log(self.log_path)
+                    if r.get("phase", "ppo") != "ppo" or r["timesteps"] <= start]
             self.log_path.write_text("".join(json.dumps(r) + "\n" for r in rows))
-            wall_offset = float(rows[-1]["wall_s"]) if rows else 0.0
+            ppo_rows = [r for r in rows if r.get("phase", "ppo") == "ppo"]
+            wall_offset = float(ppo_rows[-1]["wall_s"]) if ppo_rows else 0.0
             remaining = self.total_timesteps - start
             if remaining > 0:
                 callback = _make_callback(self, start, t0, wall_offset)
@@ -488,16 +709,27 @@ class TrainRLRunner:
                     self.save_checkpoint(model)  # resume picks up from here
                     raise
                 self.save_checkpoint(model)
+            evals = [r for r in read_train_log(self.log_path) if r.get("eval/success") is not None]
+            if self.eval_episodes and (not evals or evals[-1]["timesteps"] < model.num_timesteps):
+                self.append_log({"phase": "eval", "timesteps": int(model.num_timesteps),
+                                 "env_steps": self.bc_demo_env_steps + int(model.num_timesteps),
+                                 **self.evaluate(model)})
             tmp = self.policy_path.with_suffix(".zip.tmp")
             model.save(tmp)
             os.replace(tmp, self.policy_path)
             plot_training_curve(self.log_path, self.output_dir / "training_curve.png")
             rows = read_train_log(self.log_path)
             last = next((r for r in reversed(rows) if r.get("train/ep_rew_mean") is not None), {})
+            last_eval = next((r for r in reversed(rows) if r.get("eval/success") is not None), {})
+            ppo_rows = [r for r in rows if r.get("phase", "ppo") == "ppo"]
             summary = {
+                "algo": self.algo,
                 "timesteps": int(model.num_timesteps),
                 "wall_time_s": round(time.time() - t0, 1),
-                "train_wall_time_s": rows[-1]["wall_s"] if rows else 0.0,
+                "train_wall_time_s": ppo_rows[-1]["wall_s"] if ppo_rows else 0.0,
+                **dict(getattr(model, "polo_bc", {}) or {}),
+                "critic_warmup_steps": self.critic_warmup_steps,
+                **{k: v for k, v in last_eval.items() if k.startswith("eval/")},
                 "n_envs": self.n_envs,
                 "ep_rew_mean": last.get("train/ep_rew_mean"),
                 "ep_len_mean": last.get("train/ep_len_mean"),

@@ -40,6 +40,7 @@ READ_KEYS = {
     ("runners.datagen.DatagenRunner", "splits"): "runners.datagen.SPLITS",
     ("runners.eval_polonet.EvalPolonetRunner", "checkpoints"): "runners.eval_polonet.PAPER_ROWS",
     ("runners.table.TableRunner", "paper"): "polo.metrics.table.PAPER_KEYS",
+    ("runners.train_rl.TrainRLRunner", "bc"): "runners.train_rl.BC_KEYS",
 }
 
 HYDRA_KEYS = {"_target_", "_recursive_", "_convert_", "_partial_", "_args_"}

@@ -197,6 +197,7 @@ def trained(tmp_path_factory):
         batch_size=64,
         n_epochs=2,
         checkpoint_every=128,
+        eval_episodes=0,
         progress=False,
     )
     first = train_rl(total_timesteps=256, **kw).run()
@@ -232,8 +233,8 @@ def test_runner_validates_params(tmp_path):
 
 
 def test_checkpoint_round_trip_and_agent_matches_env(trained, components):
-    """The saved policy reloads with the same actions, and the agent rebuilds exactly the
-    environment's observation from its percepts."""
+    """The saved (recurrent) policy reloads with the same actions, and the agent rebuilds exactly
+    the environment's observation from its percepts and carries the LSTM state as SB3 does."""
     from polo.rl.env import ObjectNavEnv
     from polo.rl.policy import load_policy
 
@@ -244,14 +245,18 @@ def test_checkpoint_round_trip_and_agent_matches_env(trained, components):
     env = ObjectNavEnv(**components, obs_spec=spec, **env_params(**SMALL_ENV))
     obs, _ = env.reset(seed=5)
     agent.reset(Task(env.episode.goal_category, env.episode.receptacle_category), env.sim.camera)
+    assert agent.recurrent
+    state, start = None, np.ones(1, dtype=bool)
     for _ in range(20):
         percept = Percept(obs=env.last_observation, detection=env.last_detection)
         mine = agent.observation(percept)
         for key in obs:
             np.testing.assert_array_equal(mine[key], obs[key])
-        expected, _ = model.predict(obs, deterministic=True)
+        expected, state = model.predict({k: v[None] for k, v in obs.items()}, state=state,
+                                        episode_start=start, deterministic=True)
+        start = np.zeros(1, dtype=bool)
         action = agent.act(percept)
-        assert action == int(expected)
+        assert action == int(expected[0])
         obs, _, term, trunc, _ = env.step(action if action != Action.STOP else Action.TURN_LEFT)
         if term or trunc:
             break

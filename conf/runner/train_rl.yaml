@@ -1,6 +1,8 @@
-# Train the RL baseline (PPO, stable-baselines3) on polo/ObjectNav-v0; writes checkpoints/,
-# train_log.jsonl, policy.zip, training_curve.png into the run dir. Same command = resume.
-#   nice -n 10 python run.py runner=train_rl runner.total_timesteps=100000
+# Train the RL baseline on polo/ObjectNav-v0: behaviour cloning on runner=demos demonstrations,
+# critic warm-up, then PPO (sb3-contrib RecurrentPPO, an LSTM policy); writes checkpoints/
+# (bc.zip, ppo_<steps>.zip), train_log.jsonl, policy.zip, training_curve.png into the run dir.
+# Same command = resume. The shipped policy's commands: polo/assets/rl/README.md.
+#   python run.py runner=train_rl runner.bc.demos_dir=outputs/demos/demos
 _target_: runners.train_rl.TrainRLRunner
 _recursive_: false    # sim/detector/logger arrive as configs: every worker builds its own
 sim: ${sim}
@@ -13,12 +15,28 @@ vec_env: subproc      # subproc (one process per env) | dummy (in this process)
 start_method: forkserver
 split: train
 episodes: 200         # episode pool: the first N episodes of the split
-max_steps: 500        # training horizon (evaluation uses the simulator's 1250)
+max_steps: ${sim.max_steps}  # training horizon = evaluation's; the step fraction is relative to it
 success_reward: 2.5   # habitat ObjectNav reward: geodesic progress + success bonus - slack
 slack_reward: 0.01
 charge_remaining_slack: true  # a failed STOP pays the slack of the steps it skips (no early-STOP collapse)
 obs_width: 24         # downsampled depth / goal-mask image
 obs_height: 32
+algo: recurrent_ppo   # recurrent_ppo (sb3-contrib, LSTM policy) | ppo (memory-less)
+lstm_hidden_size: 128
+bc:                   # behaviour cloning before PPO (polo/rl/bc.py)
+  demos_dir: null     # a runner=demos <run dir>/demos; null = PPO from scratch
+  epochs: 12
+  learning_rate: 1.0e-3
+  batch_episodes: 8
+  seq_len: 128        # truncated-BPTT chunk, steps
+  stop_weight: 5.0    # cross-entropy weight of STOP (one action per episode)
+  val_fraction: 0.1   # episodes held out to pick the best epoch
+  failed: no_stop     # skip | no_stop: clone failed demonstrations too, minus their wrong STOP
+  max_grad_norm: 1.0
+critic_warmup_steps: 8192  # first PPO timesteps train the critic only (actor frozen)
+eval_split: val       # learning-curve evaluation: the first eval_episodes of eval_split
+eval_episodes: 20     # 0 = none
+eval_every: 25000     # PPO timesteps
 # PPO (stable-baselines3 names)
 learning_rate: 3.0e-4
 n_steps: 256          # per env and rollout
@@ -30,7 +48,7 @@ clip_range: 0.2
 ent_coef: 0.01
 vf_coef: 0.5
 max_grad_norm: 0.5
-init_stop_bias: -3.0  # added to the initial STOP logit (else 1 action in 4 ends the episode)
+init_stop_bias: -3.0  # from scratch only: added to the initial STOP logit (else 1 in 4 ends it)
 resume: true          # continue from the newest checkpoint in the run dir
 checkpoint_every: 10000
 keep_checkpoints: 3

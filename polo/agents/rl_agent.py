@@ -1,8 +1,9 @@
-"""``agent=rl``: the end-to-end PPO baseline.
+"""``agent=rl``: the end-to-end RL baseline (behaviour cloning + PPO, recurrent policy).
 
 Rebuilds the training environment's observation (:func:`polo.rl.obs.build_observation`, the same
 function) from the percept, its own record of the start pose and its step count, and asks the
-policy for an action. No maps, no ground truth.
+policy for an action; a recurrent policy's LSTM state is carried from step to step and reset at
+every episode. No maps, no ground truth.
 """
 
 from __future__ import annotations
@@ -17,12 +18,12 @@ DEFAULT_POLICY = str(Path(__file__).resolve().parent.parent / "assets" / "rl" / 
 
 
 class RLAgent:
-    """A trained PPO policy acting on depth + goal mask + GPS/compass.
+    """A trained policy acting on depth + goal mask + GPS/compass.
 
     Args:
         name: label of the agent in results.
-        policy_path: SB3 policy zip written by ``runner=train_rl``; None = the packaged one
-            (``polo/assets/rl/policy.zip``).
+        policy_path: SB3 policy zip written by ``runner=train_rl`` (recurrent or memory-less);
+            None = the packaged one (``polo/assets/rl/policy.zip``).
         deterministic: take the most probable action (else sample, seeded per episode).
         device: torch device of the policy.
     """
@@ -39,13 +40,15 @@ class RLAgent:
         device: str,
     ):
         from polo.errors import check_choice
-        from polo.rl.policy import load_policy
+        from polo.rl.policy import is_recurrent, load_policy
 
         check_choice("agent.device", str(device).split(":")[0], ("cpu", "cuda", "mps"))
         self.name = name
         self.policy_path = str(policy_path or DEFAULT_POLICY)
         self.deterministic = bool(deterministic)
         self.model, self.spec = load_policy(self.policy_path, device=device)
+        self.recurrent = is_recurrent(self.model)
+        self._lstm = None  # (h, c) of the actor LSTM; None = episode start
         self._rng = np.random.default_rng(0)
         self._task: Task | None = None
         self._start: Pose | None = None
@@ -59,6 +62,7 @@ class RLAgent:
         self._task = task
         self._start = None
         self._steps = 0
+        self._lstm = None
         self.last_info = AgentInfo(mode="rl")
 
     def observation(self, percept: Percept) -> dict[str, np.ndarray]:
@@ -81,10 +85,21 @@ class RLAgent:
     def action_probabilities(self, observation: dict[str, np.ndarray]) -> np.ndarray:
         import torch
 
+        """Action probabilities at ``observation``; a recurrent policy advances its state."""
         policy = self.model.policy
         obs_t, _ = policy.obs_to_tensor(observation)
         with torch.no_grad():
-            probs = policy.get_distribution(obs_t).distribution.probs
+            if self.recurrent:
+                start = self._lstm is None
+                if start:
+                    lstm = policy.lstm_actor
+                    z = torch.zeros(lstm.num_layers, 1, lstm.hidden_size, device=policy.device)
+                    self._lstm = (z, z.clone())
+                dist, self._lstm = policy.get_distribution(
+                    obs_t, self._lstm, torch.tensor([float(start)], device=policy.device))
+            else:
+                dist = policy.get_distribution(obs_t)
+            probs = dist.distribution.probs
         return probs[0].cpu().numpy().astype(np.float64)
 
     def act(self, percept: Percept) -> Action:

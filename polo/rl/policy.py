@@ -1,7 +1,11 @@
-"""The PPO policy's feature extractor and the policy file's load/save helpers.
+"""The RL policy's feature extractor and the policy file's load/save helpers.
 
 A small CNN for the ``[2, 32, 24]`` depth + goal-mask image (SB3's NatureCNN needs >= 36 px) and
-an MLP for the state vector; their features are concatenated for the actor and critic heads.
+an MLP for the state vector; their features are concatenated. The shipped policy is recurrent
+(sb3-contrib's ``RecurrentPPO``, ``MultiInputLstmPolicy``): the features feed an LSTM on the actor
+side and another on the critic side, each with its own feature extractor, so PPO's value loss
+never moves the features that behaviour cloning trained. Memory-less PPO policy files (the
+previous baseline) still load.
 """
 
 from __future__ import annotations
@@ -49,21 +53,55 @@ class ObjectNavExtractor(BaseFeaturesExtractor):
         return torch.cat([img, self.state_mlp(observations["state"])], dim=1)
 
 
-def policy_kwargs() -> dict:
-    return {
+ALGORITHMS = ("recurrent_ppo", "ppo")
+
+
+def policy_kwargs(algo: str = "recurrent_ppo", lstm_hidden_size: int = 128) -> dict:
+    """SB3 ``policy_kwargs`` of the policy ``algo`` trains (see :data:`ALGORITHMS`)."""
+    kw = {
         "features_extractor_class": ObjectNavExtractor,
         "net_arch": {"pi": [64], "vf": [64]},
     }
+    if algo == "recurrent_ppo":
+        kw.update(lstm_hidden_size=int(lstm_hidden_size), n_lstm_layers=1, shared_lstm=False,
+                  enable_critic_lstm=True, share_features_extractor=False)
+    return kw
+
+
+def algorithm_class(algo: str):
+    """The SB3 algorithm class of ``algo``."""
+    if algo == "recurrent_ppo":
+        from sb3_contrib import RecurrentPPO
+
+        return RecurrentPPO
+    if algo == "ppo":
+        from stable_baselines3 import PPO
+
+        return PPO
+    raise ValueError(f"unknown RL algorithm {algo!r}; expected one of {ALGORITHMS}")
+
+
+def policy_algorithm(path: str | Path) -> str:
+    """Which algorithm wrote the SB3 zip at ``path`` (from its saved policy class's module)."""
+    import json
+
+    with zipfile.ZipFile(path) as z:
+        data = json.loads(z.read("data"))
+    module = str(data.get("policy_class", {}).get("__module__", ""))
+    return "recurrent_ppo" if module.startswith("sb3_contrib") else "ppo"
+
+
+def is_recurrent(model) -> bool:
+    return hasattr(model.policy, "lstm_actor")
 
 
 def load_policy(path: str | Path, *, device: str = "cpu", env=None):
-    """Load a PPO policy file written by ``runner=train_rl``; returns ``(model, ObsSpec)``.
+    """Load a policy file written by ``runner=train_rl`` (recurrent or memory-less PPO);
+    returns ``(model, ObsSpec)``.
 
     Raises :class:`CheckpointError` (one line naming the file and the command that makes one)
     when the file is missing, corrupt, or not a POLo RL policy.
     """
-    from stable_baselines3 import PPO
-
     path = Path(path)
     hint = f"train one with: {TRAIN_COMMAND} (then set agent.policy_path)"
     if not path.is_file():
@@ -71,7 +109,7 @@ def load_policy(path: str | Path, *, device: str = "cpu", env=None):
     try:
         if not zipfile.is_zipfile(path):
             raise ValueError("not a zip archive")
-        model = PPO.load(path, env=env, device=device)
+        model = algorithm_class(policy_algorithm(path)).load(path, env=env, device=device)
     except Exception as exc:  # noqa: BLE001 - any failure to load is a bad file
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise CheckpointError(f"corrupt RL policy {path} ({msg}); {hint}") from None
