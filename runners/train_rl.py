@@ -229,45 +229,31 @@ def plot_training_curve(log_path: str | Path, out_path: str | Path, title: str =
     plt.close(fig)
 
 
-def evaluate_policy(model, env, episodes: list, *, seed: int, deterministic: bool = False) -> dict:
+def evaluate_policy(model, env, episodes: list, *, seed: int, deterministic: bool = False,
+                    stop_threshold: float | None = None) -> dict:
     """Run ``model`` (recurrent or not) on the given :class:`EpisodeSpec` s of ``env`` (an
-    :class:`ObjectNavEnv`), sampling actions unless ``deterministic``; success rate, mean reward
+    :class:`ObjectNavEnv`), acting as ``agent=rl`` does (:class:`polo.rl.policy.PolicyActor`,
+    actions sampled with a per-episode seed unless ``deterministic``); success rate, mean reward
     and mean length."""
-    import torch
+    from polo.rl.policy import PolicyActor
 
-    from polo.rl.policy import is_recurrent
-
-    recurrent = is_recurrent(model)
+    actor = PolicyActor(model, deterministic=deterministic, stop_threshold=stop_threshold)
     succ, rew, length = [], [], []
     env.reset(seed=seed)
-    with torch.random.fork_rng():  # action sampling seeded here; training's RNG untouched
-        torch.manual_seed(seed)
-        for ep in episodes:
-            out = _run_one(model, env, ep, recurrent, deterministic)
-            succ.append(out[0])
-            rew.append(out[1])
-            length.append(out[2])
+    for i, ep in enumerate(episodes):
+        actor.reset(seed + i)
+        obs, _ = env.reset(options={"episode": ep})
+        total, done, n, info = 0.0, False, 0, {}
+        while not done:
+            obs, r, term, trunc, info = env.step(actor.act(obs))
+            total += r
+            n += 1
+            done = term or trunc
+        succ.append(bool(info.get("success")))
+        rew.append(total)
+        length.append(n)
     return {"eval/success": float(np.mean(succ)), "eval/reward": float(np.mean(rew)),
             "eval/ep_len": float(np.mean(length)), "eval/episodes": len(episodes)}
-
-
-def _run_one(model, env, ep, recurrent: bool, deterministic: bool) -> tuple[bool, float, int]:
-    """One episode: (success, return, steps)."""
-    obs, _ = env.reset(options={"episode": ep})
-    state, start, total, done, n, info = None, np.ones(1, dtype=bool), 0.0, False, 0, {}
-    while not done:
-        batch = {k: v[None] for k, v in obs.items()}
-        if recurrent:
-            action, state = model.predict(batch, state=state, episode_start=start,
-                                          deterministic=deterministic)
-            start = np.zeros(1, dtype=bool)
-        else:
-            action, _ = model.predict(batch, deterministic=deterministic)
-        obs, r, term, trunc, info = env.step(int(action[0]))
-        total += r
-        n += 1
-        done = term or trunc
-    return bool(info.get("success")), total, n
 
 
 def _make_callback(runner: TrainRLRunner, start_steps: int, t_start: float, wall_offset: float):
@@ -348,6 +334,10 @@ class TrainRLRunner:
             to the launch directory; null = no cloning) and the fields of
             :class:`polo.rl.bc.BCParams`.
         critic_warmup_steps: first PPO timesteps that train the critic only (actor frozen).
+        stop_threshold: the policy's STOP rule, stored in the policy file and used by its
+            evaluations and by ``agent=rl`` (:func:`polo.rl.policy.choose_action`): STOP when
+            its probability reaches this value; None = STOP sampled like any action. PPO's
+            rollouts always sample.
         eval_split, eval_episodes, eval_every: the learning curve's evaluation, every
             ``eval_every`` PPO timesteps and after cloning, on the first ``eval_episodes``
             episodes of ``eval_split`` (0 = none).
@@ -385,6 +375,7 @@ class TrainRLRunner:
         lstm_hidden_size: int,
         bc: Mapping | None,
         critic_warmup_steps: int,
+        stop_threshold: float | None,
         eval_split: str,
         eval_episodes: int,
         eval_every: int,
@@ -427,6 +418,9 @@ class TrainRLRunner:
             raise ConfigError("runner.bc.demos_dir", "behaviour cloning needs runner.algo="
                               "recurrent_ppo")
         check_int("runner.critic_warmup_steps", critic_warmup_steps, 0)
+        if stop_threshold is not None:
+            check_range("runner.stop_threshold", stop_threshold, 0, 1, lo_open=True)
+        self.stop_threshold = None if stop_threshold is None else float(stop_threshold)
         check_choice("runner.eval_split", eval_split, ("train", "val", "test"))
         check_int("runner.eval_episodes", eval_episodes, 0)
         check_int("runner.eval_every", eval_every, 1)
@@ -562,7 +556,8 @@ class TrainRLRunner:
             self._eval_env = ObjectNavEnv(seed=self.seed, obs_spec=self.obs_spec.to_dict(),
                                           **params, **env_components(self.sim, self.detector))
         t = time.time()
-        out = evaluate_policy(model, self._eval_env, self._eval_env.pool, seed=self.seed)
+        out = evaluate_policy(model, self._eval_env, self._eval_env.pool, seed=self.seed,
+                              stop_threshold=self.stop_threshold)
         out.update({"eval/split": self.eval_split, "eval/wall_s": round(time.time() - t, 1)})
         log.info("train_rl: eval at %d timesteps: success %.2f, reward %.2f (%.0f s)",
                  model.num_timesteps, out["eval/success"], out["eval/reward"],
@@ -616,7 +611,13 @@ class TrainRLRunner:
         (``checkpoints/bc.zip``, made here on the first run with demonstrations), else new."""
         import torch
 
-        from polo.rl.policy import SPEC_ATTRIBUTE, algorithm_class, load_policy, policy_kwargs
+        from polo.rl.policy import (
+            SPEC_ATTRIBUTE,
+            STOP_ATTRIBUTE,
+            algorithm_class,
+            load_policy,
+            policy_kwargs,
+        )
         from polo.types import Action
 
         bc_path = self.checkpoint_dir / BC_CHECKPOINT
@@ -631,6 +632,7 @@ class TrainRLRunner:
                                   "observation spec; choose another hydra.run.dir")
             self.bc_demo_env_steps = int(getattr(model, "polo_bc", {}).get("bc_demo_env_steps",
                                                                             0))
+            setattr(model, STOP_ATTRIBUTE, self.stop_threshold)
             return model
         kwargs = dict(policy="MultiInputLstmPolicy" if self.algo == "recurrent_ppo"
                       else "MultiInputPolicy", env=vec, seed=self.seed, device=self.device,
@@ -638,6 +640,7 @@ class TrainRLRunner:
                       **asdict(self.ppo))
         model = algorithm_class(self.algo)(**kwargs)
         setattr(model, SPEC_ATTRIBUTE, obs_spec.to_dict())
+        setattr(model, STOP_ATTRIBUTE, self.stop_threshold)
         if self.bc is None:
             with torch.no_grad():
                 model.policy.action_net.bias[int(Action.STOP)] += self.init_stop_bias

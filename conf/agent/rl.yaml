@@ -3,4 +3,5 @@ _target_: polo.agents.rl_agent.RLAgent
 name: rl
 policy_path: null     # null = the packaged policy polo/assets/rl/policy.zip
 deterministic: false  # sample actions (seeded per episode); the argmax policy mostly turns in place
+stop_threshold: policy  # the policy's STOP rule (runner.stop_threshold of its training); a number in (0, 1] overrides; null = sample STOP too
 device: cpu

@@ -33,6 +33,7 @@ bc:                   # behaviour cloning before PPO (polo/rl/bc.py)
   val_fraction: 0.1   # episodes held out to pick the best epoch
   failed: no_stop     # skip | no_stop: clone failed demonstrations too, minus their wrong STOP
   max_grad_norm: 1.0
+stop_threshold: 0.5   # the policy's STOP rule, saved with it: STOP when P(STOP) >= this; null = sampled
 critic_warmup_steps: 8192  # first PPO timesteps train the critic only (actor frozen)
 eval_split: val       # learning-curve evaluation: the first eval_episodes of eval_split
 eval_episodes: 20     # 0 = none

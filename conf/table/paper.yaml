@@ -5,7 +5,7 @@
 # and we take its DETIC counterpart to be the same beta.
 # Rows match on (agent, beta, detector); beta: null for agents without one.
 names:
-  rl: RL
+  rl: RL (BC + PPO)
   fbe: FBE
   max_coverage: Max Coverage
   max_prob: Max Object Prob.

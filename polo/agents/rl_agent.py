@@ -25,6 +25,10 @@ class RLAgent:
         policy_path: SB3 policy zip written by ``runner=train_rl`` (recurrent or memory-less);
             None = the packaged one (``polo/assets/rl/policy.zip``).
         deterministic: take the most probable action (else sample, seeded per episode).
+        stop_threshold: "policy" = the STOP rule stored with the policy by its training
+            (``runner.stop_threshold``); a number in (0, 1]: STOP exactly when its probability
+            reaches it, the move sampled among the others; None = STOP sampled like any action
+            (:func:`polo.rl.policy.choose_action`).
         device: torch device of the policy.
     """
 
@@ -37,32 +41,32 @@ class RLAgent:
         name: str,
         policy_path: str | None,
         deterministic: bool,
+        stop_threshold: float | str | None,
         device: str,
     ):
         from polo.errors import check_choice
-        from polo.rl.policy import is_recurrent, load_policy
+        from polo.rl.policy import PolicyActor, load_policy
 
         check_choice("agent.device", str(device).split(":")[0], ("cpu", "cuda", "mps"))
         self.name = name
         self.policy_path = str(policy_path or DEFAULT_POLICY)
-        self.deterministic = bool(deterministic)
         self.model, self.spec = load_policy(self.policy_path, device=device)
-        self.recurrent = is_recurrent(self.model)
-        self._lstm = None  # (h, c) of the actor LSTM; None = episode start
-        self._rng = np.random.default_rng(0)
+        self.actor = PolicyActor(self.model, deterministic=deterministic,
+                                 stop_threshold=stop_threshold)
+        self.recurrent = self.actor.recurrent
         self._task: Task | None = None
         self._start: Pose | None = None
         self._steps = 0
         self.last_info: AgentInfo | None = None
 
     def seed(self, seed: int) -> None:
-        self._rng = np.random.default_rng(seed)
+        self.actor.reset(seed)
 
     def reset(self, task: Task, camera: CameraSpec) -> None:
         self._task = task
         self._start = None
         self._steps = 0
-        self._lstm = None
+        self.actor.reset()
         self.last_info = AgentInfo(mode="rl")
 
     def observation(self, percept: Percept) -> dict[str, np.ndarray]:
@@ -82,33 +86,8 @@ class RLAgent:
             goal_category=self._task.goal_category,
         )
 
-    def action_probabilities(self, observation: dict[str, np.ndarray]) -> np.ndarray:
-        import torch
-
-        """Action probabilities at ``observation``; a recurrent policy advances its state."""
-        policy = self.model.policy
-        obs_t, _ = policy.obs_to_tensor(observation)
-        with torch.no_grad():
-            if self.recurrent:
-                start = self._lstm is None
-                if start:
-                    lstm = policy.lstm_actor
-                    z = torch.zeros(lstm.num_layers, 1, lstm.hidden_size, device=policy.device)
-                    self._lstm = (z, z.clone())
-                dist, self._lstm = policy.get_distribution(
-                    obs_t, self._lstm, torch.tensor([float(start)], device=policy.device))
-            else:
-                dist = policy.get_distribution(obs_t)
-            probs = dist.distribution.probs
-        return probs[0].cpu().numpy().astype(np.float64)
-
     def act(self, percept: Percept) -> Action:
-        observation = self.observation(percept)
-        probs = self.action_probabilities(observation)
-        if self.deterministic:
-            action = int(np.argmax(probs))
-        else:
-            action = int(self._rng.choice(len(probs), p=probs / probs.sum()))
+        action = self.actor.act(self.observation(percept))
         self._steps += 1
         self.last_info = AgentInfo(mode="stop" if action == Action.STOP else "rl")
         return Action(action)

@@ -13,6 +13,7 @@ from __future__ import annotations
 import zipfile
 from pathlib import Path
 
+import numpy as np
 import torch
 from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
@@ -23,6 +24,7 @@ from polo.rl.obs import ObsSpec, observation_space
 
 TRAIN_COMMAND = "python run.py runner=train_rl"
 SPEC_ATTRIBUTE = "polo_obs_spec"  # model attribute saved in the SB3 zip with the obs spec
+STOP_ATTRIBUTE = "polo_stop_threshold"  # ... with the policy's STOP rule (choose_action)
 
 
 class ObjectNavExtractor(BaseFeaturesExtractor):
@@ -123,3 +125,82 @@ def load_policy(path: str | Path, *, device: str = "cpu", env=None):
     if model.observation_space != observation_space(spec):
         raise CheckpointError(f"{path}: observation space does not match its spec; {hint}")
     return model, spec
+
+
+def choose_action(probs: np.ndarray, rng: np.random.Generator, *, deterministic: bool,
+                  stop_threshold: float | None) -> int:
+    """An action from the policy's probabilities ``probs`` [A].
+
+    ``stop_threshold`` None: sample (or with ``deterministic`` take the argmax over) every action.
+    Otherwise STOP is chosen exactly when its probability reaches the threshold, and the move is
+    sampled (or argmax-ed) among the other actions: a sampled STOP would otherwise end episodes
+    at random, since a small STOP probability at each of 1,250 steps adds up.
+    """
+    from polo.types import Action
+
+    p = np.asarray(probs, dtype=np.float64)
+    stop = int(Action.STOP)
+    if stop_threshold is not None:
+        if p[stop] >= stop_threshold:
+            return stop
+        p = p.copy()
+        p[stop] = 0.0
+    if deterministic:
+        return int(np.argmax(p))
+    return int(rng.choice(len(p), p=p / p.sum()))
+
+
+class PolicyActor:
+    """Acts with a loaded policy one observation at a time, carrying a recurrent policy's LSTM
+    state through the episode (:meth:`reset` starts a new one). Used by ``agent=rl`` and by the
+    training runner's evaluation, so both act alike.
+
+    Args:
+        model: an SB3 model (:func:`load_policy`), recurrent or not.
+        deterministic, stop_threshold: see :func:`choose_action`; ``stop_threshold="policy"``
+            takes the rule stored in the policy file (``runner.stop_threshold`` of its training).
+    """
+
+    def __init__(self, model, *, deterministic: bool, stop_threshold: float | str | None):
+        from polo.errors import ConfigError, check_range
+
+        if stop_threshold == "policy":
+            stop_threshold = getattr(model, STOP_ATTRIBUTE, None)
+        elif isinstance(stop_threshold, str):
+            raise ConfigError("agent.stop_threshold", f"{stop_threshold!r}: expected 'policy', "
+                              "a number in (0, 1] or null")
+        if stop_threshold is not None:
+            check_range("agent.stop_threshold", stop_threshold, 0, 1, lo_open=True)
+        self.model = model
+        self.recurrent = is_recurrent(model)
+        self.deterministic = bool(deterministic)
+        self.stop_threshold = None if stop_threshold is None else float(stop_threshold)
+        self.rng = np.random.default_rng(0)
+        self._lstm = None
+
+    def reset(self, seed: int | None = None) -> None:
+        self._lstm = None
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
+
+    def probabilities(self, observation: dict[str, np.ndarray]) -> np.ndarray:
+        """Action probabilities at ``observation``; a recurrent policy advances its state."""
+        policy = self.model.policy
+        obs_t, _ = policy.obs_to_tensor(observation)
+        with torch.no_grad():
+            if self.recurrent:
+                start = self._lstm is None
+                if start:
+                    lstm = policy.lstm_actor
+                    z = torch.zeros(lstm.num_layers, 1, lstm.hidden_size, device=policy.device)
+                    self._lstm = (z, z.clone())
+                dist, self._lstm = policy.get_distribution(
+                    obs_t, self._lstm, torch.tensor([float(start)], device=policy.device))
+            else:
+                dist = policy.get_distribution(obs_t)
+            probs = dist.distribution.probs
+        return probs[0].cpu().numpy().astype(np.float64)
+
+    def act(self, observation: dict[str, np.ndarray]) -> int:
+        return choose_action(self.probabilities(observation), self.rng,
+                             deterministic=self.deterministic, stop_threshold=self.stop_threshold)
