@@ -67,7 +67,8 @@ class DemoRecorder:
         if self._start is None:
             self._start = percept.obs.pose  # the episode start: the env's GPS origin
         o = build_observation(self.spec, percept.obs, percept.detection, start=self._start,
-                              step=step, goal_category=self._goal)
+                              step=step, goal_category=self._goal,
+                              prev_action=self.actions[-1] if self.actions else None)
         self.images.append(o["image"])
         self.states.append(o["state"])
         self.actions.append(int(action))
@@ -88,8 +89,9 @@ class DemosRunner:
         shard, num_shards: this job runs episodes ``i`` with ``i % num_shards == shard``.
         max_steps: episode length limit of the expert rollouts.
         checked_distance: coverage metric distance of :func:`polo.episode.run_episode`.
-        obs_width, obs_height, obs_max_steps: the RL observation (``runner=train_rl``'s
-            ``obs_width``, ``obs_height`` and training horizon ``max_steps``).
+        obs_width, obs_height, obs_max_steps, obs_prev_action: the RL observation
+            (``runner=train_rl``'s ``obs_width``, ``obs_height``, training horizon ``max_steps``
+            and ``obs_prev_action``).
         progress: tqdm progress bar.
         seed: salt of the per-episode seeds (as ``runner=eval``).
         config: the resolved config (set by ``run.py``; not stored in the files).
@@ -112,6 +114,7 @@ class DemosRunner:
         obs_width: int,
         obs_height: int,
         obs_max_steps: int,
+        obs_prev_action: bool,
         progress: bool,
         seed: int,
         config: dict | None = None,
@@ -146,7 +149,8 @@ class DemosRunner:
         self.spec = ObsSpec(width=check_int("runner.obs_width", obs_width, 1),
                             height=check_int("runner.obs_height", obs_height, 1),
                             max_depth=float(sim.camera.max_depth),
-                            max_steps=check_int("runner.obs_max_steps", obs_max_steps, 1))
+                            max_steps=check_int("runner.obs_max_steps", obs_max_steps, 1),
+                            prev_action=bool(obs_prev_action))
         self.sim, self.detector, self.mapper = sim, detector, mapper
         self.agents = {k: agents[k] for k in experts}
         self.output_dir = Path(output_dir)

@@ -28,6 +28,7 @@ from the latest checkpoint.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import math
@@ -328,6 +329,9 @@ class TrainRLRunner:
         n_envs: parallel environments; ``vec_env`` "subproc" runs each in its own process
             (``start_method`` forkserver/spawn/fork), "dummy" runs them in this process.
         obs_width, obs_height: size of the downsampled depth / goal-mask images.
+        obs_prev_action: the state ends with a one-hot of the previous action
+            (:class:`polo.rl.obs.ObsSpec`); demonstrations recorded without it get it from their
+            own actions (:func:`polo.rl.obs.with_prev_action`).
         algo: "recurrent_ppo" (sb3-contrib RecurrentPPO, LSTM policy) or "ppo" (memory-less);
             lstm_hidden_size: the LSTMs' width.
         bc: behaviour-cloning node: ``demos_dir`` (a ``runner=demos`` ``demos/`` dir, relative
@@ -371,6 +375,7 @@ class TrainRLRunner:
         start_method: str,
         obs_width: int,
         obs_height: int,
+        obs_prev_action: bool,
         algo: str,
         lstm_hidden_size: int,
         bc: Mapping | None,
@@ -444,7 +449,8 @@ class TrainRLRunner:
         self.total_timesteps, self.n_envs = int(total_timesteps), int(n_envs)
         self.vec_env, self.start_method = vec_env, start_method
         self.obs_spec = ObsSpec(width=int(obs_width), height=int(obs_height),
-                                max_depth=self._max_depth(), max_steps=self.env_params.max_steps)
+                                max_depth=self._max_depth(), max_steps=self.env_params.max_steps,
+                                prev_action=bool(obs_prev_action))
         self.algo, self.lstm_hidden_size = algo, int(lstm_hidden_size)
         self.critic_warmup_steps = int(critic_warmup_steps)
         self.eval_split, self.eval_episodes = eval_split, int(eval_episodes)
@@ -568,10 +574,14 @@ class TrainRLRunner:
         """Phase 1: clone the demonstrations into ``model``'s actor; log one row per epoch."""
         from polo.rl.bc import behaviour_clone
         from polo.rl.demos import load_demos
+        from polo.rl.obs import with_prev_action
 
         demos = load_demos(self.demos_dir, only_success=False)
         for d in demos:
             spec = ObsSpec.from_dict(d["obs_spec"])
+            if self.obs_spec.prev_action and not spec.prev_action:
+                d["state"] = with_prev_action(d["state"], d["action"])
+                spec = dataclasses.replace(spec, prev_action=True)
             if spec != self.obs_spec:
                 raise ConfigError("runner.bc.demos_dir", f"{self.demos_dir}: demonstration "
                                   f"{d['expert']}/{d['episode_id']} was recorded with "

@@ -103,6 +103,28 @@ def test_load_demos_round_trip_and_errors(first_run, tmp_path):
         load_demos(tmp_path / "nowhere")
 
 
+def test_previous_action_in_the_state(first_run, tmp_path):
+    """With ``obs_prev_action`` the state ends with the one-hot of the previous action, and
+    demonstrations recorded without it get exactly that state from their own actions."""
+    from polo.rl.demos import read_demo
+    from polo.rl.obs import N_ACTIONS, with_prev_action
+
+    runner, out, _ = first_run
+    assert runner.spec.prev_action
+    ep = runner.sim.episodes("train", 1)[0]
+    d = read_demo(runner.path("fbe", ep.episode_id))
+    tail = d["state"][:, -N_ACTIONS:]
+    assert not tail[0].any()
+    np.testing.assert_array_equal(tail[1:].argmax(1), d["action"][:-1])
+    assert (tail[1:].sum(1) == 1).all()
+    plain = demos_runner(tmp_path, experts=["fbe"], episodes=1, obs_prev_action=False)
+    plain.run()
+    p = read_demo(plain.path("fbe", ep.episode_id))
+    np.testing.assert_array_equal(p["action"], d["action"])
+    assert p["state"].shape[1] == d["state"].shape[1] - N_ACTIONS
+    np.testing.assert_allclose(with_prev_action(p["state"], p["action"]), d["state"], atol=1e-6)
+
+
 def test_first_observation_matches_the_env(first_run):
     """The env seeds its detector with a salt drawn from its own RNG, the demos (like
     ``runner=eval``) with ``episode_seed(id, seed)``: with the env's detector re-seeded as the
@@ -136,8 +158,9 @@ def test_first_observation_matches_the_env(first_run):
 def test_config_values_come_from_train_rl_and_bad_values_are_refused(tmp_path):
     runner = config_node("runner", ["runner=demos"])
     rl = config_node("runner", ["runner=train_rl"])
-    assert (runner["obs_width"], runner["obs_height"], runner["obs_max_steps"]) == (
-        rl["obs_width"], rl["obs_height"], rl["max_steps"])
+    assert (runner["obs_width"], runner["obs_height"], runner["obs_max_steps"],
+            runner["obs_prev_action"]) == (
+        rl["obs_width"], rl["obs_height"], rl["max_steps"], rl["obs_prev_action"])
     for kw, key in (({"experts": ["nope"]}, "runner.experts"),
                     ({"episodes": 0}, "runner.episodes"),
                     ({"max_steps": 0}, "runner.max_steps"),

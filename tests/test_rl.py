@@ -257,7 +257,9 @@ def test_checkpoint_round_trip_and_agent_matches_env(trained, components):
         start = np.zeros(1, dtype=bool)
         action = agent.act(percept)
         assert action == int(expected[0])
-        obs, _, term, trunc, _ = env.step(action if action != Action.STOP else Action.TURN_LEFT)
+        if action == Action.STOP:
+            break
+        obs, _, term, trunc, _ = env.step(action)
         if term or trunc:
             break
     env.close()

@@ -22,5 +22,6 @@ checked_distance: 1.5      # m, coverage metric of the episode loop (not stored)
 obs_width: ${train_rl.obs_width}        # the RL policy's observation, as runner=train_rl builds it
 obs_height: ${train_rl.obs_height}
 obs_max_steps: ${train_rl.max_steps}    # the step fraction is relative to the training horizon
+obs_prev_action: ${train_rl.obs_prev_action}
 progress: true
 seed: ${seed}

@@ -21,6 +21,7 @@ slack_reward: 0.01
 charge_remaining_slack: true  # a failed STOP pays the slack of the steps it skips (no early-STOP collapse)
 obs_width: 24         # downsampled depth / goal-mask image
 obs_height: 32
+obs_prev_action: true # the state ends with a one-hot of the previous action (habitat's ObjectNav policies get it)
 algo: recurrent_ppo   # recurrent_ppo (sb3-contrib, LSTM policy) | ppo (memory-less)
 lstm_hidden_size: 128
 bc:                   # behaviour cloning before PPO (polo/rl/bc.py)

@@ -57,6 +57,7 @@ class RLAgent:
         self._task: Task | None = None
         self._start: Pose | None = None
         self._steps = 0
+        self._prev_action: int | None = None
         self.last_info: AgentInfo | None = None
 
     def seed(self, seed: int) -> None:
@@ -66,6 +67,7 @@ class RLAgent:
         self._task = task
         self._start = None
         self._steps = 0
+        self._prev_action: int | None = None
         self.actor.reset()
         self.last_info = AgentInfo(mode="rl")
 
@@ -84,10 +86,12 @@ class RLAgent:
             start=self._start,
             step=self._steps,
             goal_category=self._task.goal_category,
+            prev_action=self._prev_action,
         )
 
     def act(self, percept: Percept) -> Action:
         action = self.actor.act(self.observation(percept))
         self._steps += 1
+        self._prev_action = action
         self.last_info = AgentInfo(mode="stop" if action == Action.STOP else "rl")
         return Action(action)

@@ -142,6 +142,7 @@ class ObjectNavEnv(gym.Env):
         self._obs: Observation | None = None
         self.last_detection: Detection | None = None
         self._steps = 0
+        self._prev_action: int | None = None
         self._distance = math.inf
 
     # -- episodes ----------------------------------------------------------------------------
@@ -184,6 +185,7 @@ class ObjectNavEnv(gym.Env):
             start=self._start,
             step=self._steps,
             goal_category=self.episode.goal_category,
+            prev_action=self._prev_action,
         )
 
     # -- gymnasium API -----------------------------------------------------------------------
@@ -203,7 +205,7 @@ class ObjectNavEnv(gym.Env):
             camera=self.sim.camera,
             seed=episode_seed(ep.episode_id, self.seed_salt + int(self.np_random.integers(2**20))),
         )
-        self._start, self._obs, self._steps = obs.pose, obs, 0
+        self._start, self._obs, self._steps, self._prev_action = obs.pose, obs, 0, None
         self._distance = self._geodesic(obs.pose)
         info = {"episode_id": ep.episode_id, "distance_to_goal": self._distance, "success": False}
         return self._observe(obs), info
@@ -213,6 +215,7 @@ class ObjectNavEnv(gym.Env):
             raise RuntimeError("ObjectNavEnv.step called before reset")
         action = Action(int(action))
         self._steps += 1
+        self._prev_action = int(action)
         reward = -self.slack_reward
         success = False
         terminated = False

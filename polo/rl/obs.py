@@ -9,7 +9,10 @@ An observation is a dict of two arrays:
 * ``state`` float32 ``[7 + C]``: GPS + compass relative to the episode start, in the start frame
   (forward and left offsets / ``position_scale``, sin and cos of the heading change), the fraction
   of the step budget used, the collision flag, the strongest goal score in the full-resolution
-  image, and a one-hot of the goal category over ``goal_categories``.
+  image, a one-hot of the goal category over ``goal_categories`` and, with
+  ``ObsSpec.prev_action``, a one-hot of the previous action (all zeros at the first step), as
+  habitat's ObjectNav policies get it: a policy that samples its actions cannot otherwise tell
+  what it just did, and experts act in runs (turn until aligned, then go).
 
 The :class:`ObsSpec` is stored with a trained policy so that the agent rebuilds exactly the
 observation the policy was trained on.
@@ -48,6 +51,7 @@ STATE_FEATURES = (
     "collided",
     "max_goal_score",
 )
+N_ACTIONS = 4  # polo.types.Action
 POSITION_CLIP = 3.0  # |offset| / position_scale is clipped here (30 m with the default scale)
 
 
@@ -61,6 +65,7 @@ class ObsSpec:
         max_steps: step budget the step fraction is relative to (the training horizon).
         position_scale: metres per unit of the GPS features.
         goal_categories: categories of the goal one-hot, in order; others give all zeros.
+        prev_action: append a one-hot of the previous action to the state.
     """
 
     width: int = 24
@@ -69,6 +74,7 @@ class ObsSpec:
     max_steps: int = 500
     position_scale: float = 10.0
     goal_categories: tuple[str, ...] = field(default=DEFAULT_GOAL_CATEGORIES)
+    prev_action: bool = False
 
     def __post_init__(self) -> None:
         check_range("rl.obs.width", self.width, 1)
@@ -77,12 +83,14 @@ class ObsSpec:
         check_range("rl.obs.max_steps", self.max_steps, 1)
         check_range("rl.obs.position_scale", self.position_scale, 0, lo_open=True)
         object.__setattr__(self, "goal_categories", tuple(self.goal_categories))
+        object.__setattr__(self, "prev_action", bool(self.prev_action))
         if len(set(self.goal_categories)) != len(self.goal_categories):
             raise ConfigError("rl.obs.goal_categories", "categories must be unique")
 
     @property
     def state_size(self) -> int:
-        return len(STATE_FEATURES) + len(self.goal_categories)
+        return len(STATE_FEATURES) + len(self.goal_categories) + (N_ACTIONS if self.prev_action
+                                                                 else 0)
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -152,8 +160,11 @@ def build_observation(
     start: Pose,
     step: int,
     goal_category: str,
+    prev_action: int | None = None,
 ) -> dict[str, np.ndarray]:
-    """The policy input at one step (see the module docstring); ``step`` = actions taken so far."""
+    """The policy input at one step (see the module docstring); ``step`` = actions taken so far,
+    ``prev_action`` the last of them (None at the first step; read only with
+    ``spec.prev_action``)."""
     depth = np.asarray(obs.depth, dtype=np.float32)
     depth = np.where(np.isfinite(depth), np.clip(depth, 0.0, spec.max_depth), spec.max_depth)
     depth = downsample(depth / spec.max_depth, spec.height, spec.width, reduce="mean")
@@ -177,5 +188,27 @@ def build_observation(
         ],
         dtype=np.float32,
     )
-    state = np.clip(np.concatenate([state, one_hot]), -POSITION_CLIP, POSITION_CLIP)
+    parts = [state, one_hot]
+    if spec.prev_action:
+        parts.append(prev_action_one_hot(prev_action))
+    state = np.clip(np.concatenate(parts), -POSITION_CLIP, POSITION_CLIP)
     return {"image": image, "state": state.astype(np.float32)}
+
+
+def prev_action_one_hot(prev_action: int | None) -> np.ndarray:
+    """float32 [N_ACTIONS]: one-hot of ``prev_action``; zeros for None (the first step)."""
+    out = np.zeros(N_ACTIONS, dtype=np.float32)
+    if prev_action is not None:
+        out[int(prev_action)] = 1.0
+    return out
+
+
+def with_prev_action(states: np.ndarray, actions: np.ndarray) -> np.ndarray:
+    """The states [T, S] of one episode recorded without ``prev_action``, with the one-hot of
+    the previous action (from the episode's actions [T]) appended: what
+    :func:`build_observation` returns with ``prev_action`` on."""
+    t = len(actions)
+    extra = np.zeros((t, N_ACTIONS), dtype=np.float32)
+    if t > 1:
+        extra[np.arange(1, t), np.asarray(actions[:-1], dtype=np.int64)] = 1.0
+    return np.concatenate([np.asarray(states, dtype=np.float32), extra], axis=1)
