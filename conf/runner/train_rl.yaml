@@ -26,28 +26,28 @@ algo: recurrent_ppo   # recurrent_ppo (sb3-contrib, LSTM policy) | ppo (memory-l
 lstm_hidden_size: 128
 bc:                   # behaviour cloning before PPO (polo/rl/bc.py)
   demos_dir: null     # a runner=demos <run dir>/demos; null = PPO from scratch
-  epochs: 12
-  learning_rate: 1.0e-3
+  epochs: 20
+  learning_rate: 2.0e-3
   batch_episodes: 8
   seq_len: 128        # truncated-BPTT chunk, steps
-  stop_weight: 5.0    # cross-entropy weight of STOP (one action per episode)
+  stop_weight: 1.0    # cross-entropy weight of STOP (1 = calibrated: the policy samples its STOP)
   val_fraction: 0.1   # episodes held out to pick the best epoch
   failed: no_stop     # skip | no_stop: clone failed demonstrations too, minus their wrong STOP
   max_grad_norm: 1.0
-stop_threshold: 0.5   # the policy's STOP rule, saved with it: STOP when P(STOP) >= this; null = sampled
+stop_threshold: null  # the policy's STOP rule, saved with it: STOP when P(STOP) >= this; null = sampled
 critic_warmup_steps: 8192  # first PPO timesteps train the critic only (actor frozen)
 eval_split: val       # learning-curve evaluation: the first eval_episodes of eval_split
 eval_episodes: 20     # 0 = none
-eval_every: 25000     # PPO timesteps
+eval_every: 40000     # PPO timesteps
 # PPO (stable-baselines3 names)
-learning_rate: 3.0e-4
+learning_rate: 1.0e-4  # fine-tuning a cloned policy (the memory-less baseline trained from scratch at 3e-4)
 n_steps: 256          # per env and rollout
 batch_size: 128
 n_epochs: 4
 gamma: 0.99
 gae_lambda: 0.95
 clip_range: 0.2
-ent_coef: 0.01
+ent_coef: 0.002       # small: an entropy bonus raises the sampled STOP probability at every step
 vf_coef: 0.5
 max_grad_norm: 0.5
 init_stop_bias: -3.0  # from scratch only: added to the initial STOP logit (else 1 in 4 ends it)
