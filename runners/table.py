@@ -15,6 +15,7 @@ import logging
 from pathlib import Path
 
 from polo.errors import ConfigError
+from polo.metrics.claims import parse_claims
 from polo.metrics.table import PAPER_KEYS, write_table
 
 log = logging.getLogger(__name__)
@@ -28,7 +29,9 @@ class TableRunner:
         output_dir: where the table files go (None = ``sweep_dir``).
         paper: the paper's numbers and row names (``conf/table/paper.yaml``): ``names`` maps an
             agent to its display name, ``order`` lists agents in table order, ``rows`` holds
-            ``{agent, beta, detector, success, spl, e_d, cp_d}`` entries (unknown ones omitted).
+            ``{agent, beta, detector, success, spl, e_d, cp_d}`` entries (unknown ones omitted),
+            ``paired_reference`` and ``paired_pairs`` the rows compared episode by episode,
+            ``claims`` the paper's claims checked on the test split (polo/metrics/claims.py).
         plot: write ``curves.png``.
         accept_code_change: build rows whose episodes came from different code (``code_hash``)
             instead of refusing.
@@ -58,6 +61,7 @@ class TableRunner:
             raise ConfigError("runner.paper", f"unknown key(s) {unknown}; known: "
                               f"{list(PAPER_KEYS)}")
         self.paper = paper or {}
+        parse_claims(self.paper.get("claims"))  # a malformed claim stops here, in one line
         self.plot = plot
         self.accept_code_change = bool(accept_code_change)
         self.config = config or {}

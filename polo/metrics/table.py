@@ -39,6 +39,15 @@ COLUMNS = (
     ("cp_d", "CP/D", 1.0, 3),
 )
 GT_DETECTOR = "gt"
+# E/D and CP/D as the authors' code computes them: total area over total path length
+RATIOS = {"e_d": "explored_area", "cp_d": "checked_area"}
+# (record key, column title): the paper's columns aggregated as the authors do (Row.authors)
+AUTHORS = (
+    ("success", "Success (%) [Wilson 95%]"),
+    ("spl", "SPL"),
+    ("e_d", "E/D (Σ/Σ)"),
+    ("cp_d", "CP/D (Σ/Σ)"),
+)
 
 RowKey = tuple[str, "float | None", str, str]  # (agent, beta, detector, split)
 
@@ -106,6 +115,26 @@ class Row:
         m, h = mean_ci95([float(r[key]) for r in self.episodes if r.get(key) is not None])
         return m * scale, h * scale
 
+    @property
+    def successes(self) -> int:
+        return int(round(sum(float(e.get("success") or 0) for e in self.episodes)))
+
+    def wilson(self) -> tuple[float, float]:
+        """Wilson 95% interval of the success rate (fractions)."""
+        return wilson(self.successes, len(self.episodes))
+
+    def versus(self, other: Row) -> PairedDiff:
+        """This row's success minus ``other``'s on the episodes both ran (paired)."""
+        return paired_difference(*({r["episode_id"]: float(r["success"]) for r in row.episodes}
+                                   for row in (self, other)))
+
+    def authors(self, key: str) -> float:
+        """A column aggregated as the paper's authors do (:data:`AUTHORS`): success as a
+        fraction, SPL over all episodes, E/D and CP/D as ratios of sums."""
+        if key in RATIOS:
+            return self.ratio(RATIOS[key])
+        return self.metric(key)[0]
+
     def ratio(self, key: str, per: str = "path_length") -> float:
         """Sum of ``key`` over the episodes that have both, over the sum of ``per``."""
         pairs = [(float(e[key]), float(e[per])) for e in self.episodes
@@ -137,6 +166,10 @@ class Table:
             ):
                 return r
         return None
+
+    def find(self, spec: dict, split: str) -> Row | None:
+        """The row of ``split`` with the paper's settings that ``spec`` names (:func:`matches`)."""
+        return next((r for r in self.rows if r.split == split and matches(r, spec)), None)
 
 
 # -- reading -------------------------------------------------------------------------------------
@@ -335,7 +368,37 @@ def order_rows(rows: list[Row], order: list[str] | None) -> list[Row]:
 
 # -- paper numbers -------------------------------------------------------------------------------
 # the keys of the paper mapping (conf/table/paper.yaml) that the table reads
-PAPER_KEYS = ("names", "legacy_beta_free", "order", "rows", "paired_reference", "paired_pairs")
+PAPER_KEYS = ("names", "legacy_beta_free", "order", "rows", "paired_reference", "paired_pairs",
+              "claims")
+NOISY_DETECTOR = "detic_like"  # the detector a row spec means when it names none
+
+
+def matches(row: Row, spec: dict) -> bool:
+    """Whether ``row`` is the row a spec ``{agent, beta, detector}`` names: beta absent or null
+    for agents without one, detector absent for the noisy (DETIC-like) one; a row with other
+    settings than the paper's (a variant label) matches no spec."""
+    return (row.agent == spec.get("agent") and row.beta == _beta(spec.get("beta"))
+            and row.detector == spec.get("detector", NOISY_DETECTOR) and not row.label)
+
+
+def paper_entry(paper: dict | None, spec: dict) -> dict:
+    """The entry of the paper's ``rows`` with the agent, beta and detector of ``spec`` ({} if
+    none)."""
+    for p in (paper or {}).get("rows", []) or []:
+        if (p.get("agent") == spec.get("agent") and _beta(p.get("beta")) == _beta(spec.get("beta"))
+                and p.get("detector", NOISY_DETECTOR) == spec.get("detector", NOISY_DETECTOR)):
+            return p
+    return {}
+
+
+def paper_numbers(paper: dict | None, spec: dict) -> dict:
+    """The paper's numbers for a row spec: ``{metric: value}``; unknown metrics are absent."""
+    return {k: float(v) for k, v in paper_entry(paper, spec).items()
+            if k in dict.fromkeys(c[0] for c in COLUMNS) and v is not None}
+
+
+def _spec(row: Row) -> dict:
+    return {"agent": row.agent, "beta": row.beta, "detector": row.detector}
 
 
 def paper_lookup(paper: dict | None, row: Row) -> dict:
@@ -343,16 +406,19 @@ def paper_lookup(paper: dict | None, row: Row) -> dict:
     test-split row with the paper's settings (no variant label) is compared with the paper."""
     if row.split != "test" or row.label:
         return {}
-    for p in (paper or {}).get("rows", []) or []:
-        if (p.get("agent") == row.agent and _beta(p.get("beta")) == row.beta
-                and p.get("detector", "detic_like") == row.detector):
-            return {k: float(v) for k, v in p.items() if k in dict.fromkeys(c[0] for c in COLUMNS)
-                    and v is not None}
-    return {}
+    return paper_numbers(paper, _spec(row))
 
 
 def display_name(paper: dict | None, agent: str) -> str:
     return str(((paper or {}).get("names") or {}).get(agent, agent))
+
+
+def spec_name(paper: dict | None, spec: dict) -> str:
+    """``POLoNet β=5``, ``FBE (gt)``: a row spec's name (the noisy detector is not named)."""
+    beta = _beta(spec.get("beta"))
+    det = spec.get("detector", NOISY_DETECTOR)
+    return (display_name(paper, str(spec.get("agent"))) + ("" if beta is None else f" β={beta:g}")
+            + ("" if det == NOISY_DETECTOR else f" ({det})"))
 
 
 # -- formatting ----------------------------------------------------------------------------------
@@ -364,8 +430,23 @@ def _fmt(m: float, h: float, decimals: int) -> str:
     return f"{m:.{decimals}f} ± {h:.{decimals}f}"
 
 
+def _fmt_paper(v: float | None, decimals: int) -> str:
+    """A paper number with at least the column's decimals and as many as the paper prints."""
+    if v is None:
+        return "n/a"
+    s = f"{v:.{decimals}f}"
+    return s if float(s) == v else f"{v:g}"
+
+
 def _fmt_beta(b: float | None) -> str:
     return "-" if b is None else f"{b:g}"
+
+
+def success_wilson(row: Row) -> str:
+    """``52.5 [45.6, 59.3]``: success (%) with its Wilson 95% interval."""
+    lo, hi = row.wilson()
+    return "n/a" if not row.episodes else (f"{100 * row.successes / len(row.episodes):.1f} "
+                                           f"[{100 * lo:.1f}, {100 * hi:.1f}]")
 
 
 def detector_gaps(table: Table, paper: dict | None = None) -> list[dict]:
@@ -391,33 +472,29 @@ def detector_gaps(table: Table, paper: dict | None = None) -> list[dict]:
     return out
 
 
-DEFAULT_REFERENCE = {"agent": "polonet", "beta": 5.0, "detector": "detic_like"}
-
-
-def _matches(row: Row, spec: dict) -> bool:
-    return (row.agent == spec.get("agent") and row.beta == _beta(spec.get("beta"))
-            and row.detector == spec.get("detector", "detic_like") and not row.label)
+DEFAULT_REFERENCE = {"agent": "polonet", "beta": 5.0, "detector": NOISY_DETECTOR}
 
 
 def paired_rows(table: Table, paper: dict | None = None,
                 order: list[str] | None = None) -> list[tuple[Row, Row, PairedDiff]]:
-    """(reference row, other row, success difference on their common episodes) for every other
-    row of the reference's split. The reference is ``paper["paired_reference"]`` (default POLoNet
-    beta 5 with the noisy detector); extra pairs come from ``paper["paired_pairs"]``
-    (``[[{agent, beta, detector}, {agent, beta, detector}], ...]``)."""
+    """(row A, row B, A's success minus B's on their common episodes): the reference
+    ``paper["paired_reference"]`` (default POLoNet beta 5 with the noisy detector) against every
+    other row of its split and detector, then the pairs ``paper["paired_pairs"]``
+    (``[[{agent, beta, detector}, {agent, beta, detector}], ...]``, A minus B) of one split. A
+    pair whose rows are absent is skipped, and so is a pair already listed the other way round."""
     rows = order_rows(table.rows, order)
     ref_spec = (paper or {}).get("paired_reference") or DEFAULT_REFERENCE
     pairs: list[tuple[Row, Row]] = []
-    for ref in (r for r in rows if _matches(r, ref_spec)):
-        pairs += [(ref, r) for r in rows if r is not ref and r.split == ref.split]
+    for ref in (r for r in rows if matches(r, ref_spec)):
+        pairs += [(ref, r) for r in rows
+                  if r is not ref and (r.split, r.detector) == (ref.split, ref.detector)]
     for a_spec, b_spec in (paper or {}).get("paired_pairs") or []:
-        for a in (r for r in rows if _matches(r, a_spec)):
-            pairs += [(a, b) for b in rows if _matches(b, b_spec) and b.split == a.split
-                      and (a, b) not in pairs]
+        for a in (r for r in rows if matches(r, a_spec)):
+            pairs += [(a, b) for b in rows if matches(b, b_spec) and b.split == a.split
+                      and (a, b) not in pairs and (b, a) not in pairs]
     out = []
     for a, b in pairs:
-        d = paired_difference({r["episode_id"]: float(r["success"]) for r in a.episodes},
-                              {r["episode_id"]: float(r["success"]) for r in b.episodes})
+        d = a.versus(b)
         if d.n:
             out.append((a, b, d))
     return out
@@ -428,44 +505,80 @@ def _agent_name(paper: dict | None, r: Row) -> str:
     return display_name(paper, r.agent) + (f" [{r.label}]" if r.label else "")
 
 
-def _row_name(paper: dict | None, r: Row) -> str:
-    beta = "" if r.beta is None else f" β={_fmt_beta(r.beta)}"
-    det = "" if r.detector == "detic_like" else f" ({r.detector})"
-    return f"{display_name(paper, r.agent)}{beta}{det}" + (f" [{r.label}]" if r.label else "")
+def row_name(paper: dict | None, r: Row) -> str:
+    """``POLoNet β=5 (gt) [agent.lambda_=0.2]``: a row's name in the pair and claim lists."""
+    return spec_name(paper, _spec(r)) + (f" [{r.label}]" if r.label else "")
+
+
+def _table(head: list[str], body: list[list[str]]) -> list[str]:
+    return (["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+            + ["| " + " | ".join(cells) + " |" for cells in body])
+
+
+AUTHORS_HEAD = [t for (_, title), c in zip(AUTHORS, COLUMNS, strict=True)
+                for t in (title, f"Paper {c[1]}")]
+
+
+def authors_cells(row: Row | None, paper_nums: dict) -> list[str]:
+    """Cells under :data:`AUTHORS_HEAD`: each aggregate as the authors compute it (n/a for an
+    absent row), then the paper's number."""
+    cells = []
+    for (key, _), (_, _, _, d) in zip(AUTHORS, COLUMNS, strict=True):
+        if row is None:
+            ours = "n/a"
+        else:
+            ours = success_wilson(row) if key == "success" else _fmt(row.authors(key), math.nan, d)
+        cells += [ours, _fmt_paper(paper_nums.get(key), d)]
+    return cells
+
+
+def _authors_section(rows: list[Row], paper: dict | None) -> list[str]:
+    """Our aggregates as the authors compute them, each beside the paper's number."""
+    head = ["Agent", "β", "Detector", "Split", "Episodes", *AUTHORS_HEAD]
+    body, notes = [], []
+    for r in rows:
+        p = paper_lookup(paper, r)
+        body.append([_agent_name(paper, r) + ("" if r.status == "ok" else f" ({r.status})"),
+                     _fmt_beta(r.beta), r.detector, r.split, str(len(r.episodes)),
+                     *authors_cells(r, p)])
+        note = paper_entry(paper, _spec(r)).get("note") if p else None
+        if note:
+            notes.append(f"- {row_name(paper, r)}: {note}")
+    return ["## Aggregated as the paper's authors do, beside the paper", "",
+            "Success: the share of successful episodes, with a Wilson 95% interval for a "
+            "proportion. SPL: the mean over all episodes (a failure counts 0). E/D and CP/D: "
+            "ratios of sums, total explored / closely checked area over total path length, as "
+            "the authors' code computes them, so one short episode cannot inflate them. The "
+            "paper columns are the paper's Table II (Wang & Soh, ICRA 2024: 200 test episodes, "
+            "DETIC perception), aggregated the same way; they stand beside test-split rows with "
+            "the paper's settings (n/a = not reported).", "",
+            *_table(head, body), *([""] + notes if notes else [])]
+
+
+def _means_section(rows: list[Row], paper: dict | None) -> list[str]:
+    """Per-episode means with Student-t intervals."""
+    head = ["Agent", "β", "Detector", "Split", "Episodes", "Success (%)", "SPL",
+            "E/D (per-episode mean)", "CP/D (per-episode mean)"]
+    body = [[_agent_name(paper, r) + ("" if r.status == "ok" else f" ({r.status})"),
+             _fmt_beta(r.beta), r.detector, r.split, str(len(r.episodes))]
+            + [_fmt(*r.metric(k, s), d) for k, _, s, d in COLUMNS] for r in rows]
+    return ["", "## Per-episode means", "",
+            "Mean ± 95% confidence interval (Student t) over episodes. Success and SPL are the "
+            "numbers above with another interval; E/D and CP/D here average each episode's own "
+            "ratio, which a short episode can inflate, so they are not the paper's measure.", "",
+            *_table(head, body)]
 
 
 def to_markdown(table: Table, paper: dict | None = None, order: list[str] | None = None) -> str:
+    from polo.metrics.claims import claims_markdown  # claims.py builds on this module
+
     rows = order_rows(table.rows, order)
-    head = ["Agent", "β", "Detector", "Split", "Episodes"] + [c[1] for c in COLUMNS]
-    head += [f"Paper {c[1]}" for c in COLUMNS]
     lines = ["# Results table", "",
-             f"Sweep: `{display_path(table.sweep_dir)}`. Mean ± 95% confidence interval "
-             "(Student t) over episodes; paper numbers where known (n/a = not known).", "",
-             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for r in rows:
-        p = paper_lookup(paper, r)
-        name = _agent_name(paper, r) + ("" if r.status == "ok" else f" ({r.status})")
-        cells = [name, _fmt_beta(r.beta), r.detector, r.split, str(len(r.episodes))]
-        cells += [_fmt(*r.metric(k, s), d) for k, _, s, d in COLUMNS]
-        cells += [f"{p[k]:.{d}f}" if k in p else "n/a" for k, _, _, d in COLUMNS]
-        lines.append("| " + " | ".join(cells) + " |")
+             f"Sweep: `{display_path(table.sweep_dir)}`. Every row's episodes aggregated twice: "
+             "as the paper's authors do, beside the paper's numbers, and as per-episode means.",
+             "", *_authors_section(rows, paper)]
     if rows:
-        lines += ["", "## Aggregated as the paper's authors do", "",
-                  "Success with a Wilson 95% interval for a proportion; SPL averaged over all "
-                  "episodes; E/D and CP/D as ratios of sums (total explored / checked area over "
-                  "total path length), so one short episode cannot inflate them (the table "
-                  "above averages per-episode ratios).", "",
-                  "| Agent | β | Detector | Split | Episodes | Success (%) [Wilson 95%] | SPL | "
-                  "E/D (Σ/Σ) | CP/D (Σ/Σ) |", "|---|---|---|---|---|---|---|---|---|"]
-        for r in rows:
-            n = len(r.episodes)
-            k = int(round(sum(float(e.get("success") or 0) for e in r.episodes)))
-            lo, hi = wilson(k, n)
-            succ = "n/a" if not n else f"{100 * k / n:.1f} [{100 * lo:.1f}, {100 * hi:.1f}]"
-            lines.append(f"| {_agent_name(paper, r)} | {_fmt_beta(r.beta)} | {r.detector} | "
-                         f"{r.split} | {n} | {succ} | {_fmt(r.metric('spl')[0], math.nan, 3)} | "
-                         f"{_fmt(r.ratio('explored_area'), math.nan, 2)} | "
-                         f"{_fmt(r.ratio('checked_area'), math.nan, 3)} |")
+        lines += _means_section(rows, paper)
     gaps = detector_gaps(table, paper)
     if gaps:
         lines += ["", "## Ground-truth vs noisy perception", "",
@@ -489,10 +602,13 @@ def to_markdown(table: Table, paper: dict | None = None, order: list[str] | None
                   "|---|---|---|---|---|---|---|---|---|---|"]
         for a, b, d in pairs:
             lines.append(
-                f"| {_row_name(paper, a)} | {_row_name(paper, b)} | {a.split} | {d.n} | "
+                f"| {row_name(paper, a)} | {row_name(paper, b)} | {a.split} | {d.n} | "
                 f"{100 * d.success_a:.1f} | {100 * d.success_b:.1f} | {100 * d.diff:+.1f} | "
                 f"[{100 * d.lo:+.1f}, {100 * d.hi:+.1f}] | {d.a_only} / {d.b_only} | "
                 f"{d.p_mcnemar:.3g} |")
+    claims = claims_markdown(table, paper)
+    if claims:
+        lines += ["", *claims]
     if table.failed:
         lines += ["", "## Failed jobs", ""]
         lines += [f"- `{r.path.relative_to(table.sweep_dir)}`: {r.error} "
@@ -513,6 +629,8 @@ def to_csv(table: Table, paper: dict | None = None, order: list[str] | None = No
     fields = ["agent", "name", "beta", "detector", "split", "episodes", "status", "variant"]
     for k, _, _, _ in COLUMNS:
         fields += [f"{k}_mean", f"{k}_ci95"]
+    # the authors' aggregates (SPL over all episodes is spl_mean)
+    fields += ["success_wilson_lo", "success_wilson_hi"] + [f"{k}_sum_ratio" for k in RATIOS]
     fields += [f"paper_{k}" for k, _, _, _ in COLUMNS] + ["duplicates", "run_dirs"]
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=fields, lineterminator="\n")
@@ -532,6 +650,10 @@ def to_csv(table: Table, paper: dict | None = None, order: list[str] | None = No
             m, h = r.metric(k, s)
             rec[f"{k}_mean"], rec[f"{k}_ci95"] = num(m), num(h)
             rec[f"paper_{k}"] = f"{p[k]:g}" if k in p else "n/a"
+        lo, hi = r.wilson()
+        rec["success_wilson_lo"], rec["success_wilson_hi"] = num(100 * lo), num(100 * hi)
+        for k in RATIOS:
+            rec[f"{k}_sum_ratio"] = num(r.authors(k))
         w.writerow(rec)
     listed = {d for r in table.rows for d in r.run_dirs}
     for run in table.failed:  # failed jobs without any episode still get a line
@@ -581,9 +703,12 @@ def plot_curves(table: Table, path: str | Path, paper: dict | None = None,
 def write_table(sweep_dir: str | Path, output_dir: str | Path | None = None, *,
                 paper: dict | None = None, plot: bool = True,
                 accept_code_change: bool = False) -> dict:
-    """Build the table of ``sweep_dir`` and write ``table.md``, ``table.csv``, ``curves.png`` and
-    ``detector_gap.json`` into ``output_dir`` (default: the sweep dir), each atomically."""
+    """Build the table of ``sweep_dir`` and write ``table.md``, ``table.csv``, ``curves.png``,
+    ``detector_gap.json`` and (when the sweep holds a row that a claim of ``paper`` names)
+    ``claims.json`` into ``output_dir`` (default: the sweep dir), each atomically."""
     import logging
+
+    from polo.metrics.claims import check_claims, touches
 
     log = logging.getLogger(__name__)
     paper = paper or {}
@@ -595,6 +720,9 @@ def write_table(sweep_dir: str | Path, output_dir: str | Path | None = None, *,
     out.mkdir(parents=True, exist_ok=True)
     files = {"table.md": to_markdown(table, paper, order), "table.csv": to_csv(table, paper, order),
              "detector_gap.json": json.dumps(detector_gaps(table, paper), indent=1)}
+    if touches(table, paper):
+        files["claims.json"] = json.dumps(check_claims(table, paper), indent=1,
+                                          ensure_ascii=False) + "\n"
     for name, text in files.items():
         write_text_atomic(out / name, text)
     if plot:
