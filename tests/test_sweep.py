@@ -1,9 +1,11 @@
 """Multiruns through the real entry point end with the results table (table callback).
 
 joblib runs jobs in parallel; episode shards of one row merge into one table row; failed jobs are
-listed in the table."""
+listed in the table. The cluster launchers run the same sharded jobs: the Slurm launcher's plugin
+(submitit) through its local executor, and Ray on a local cluster (slow; the ray extra)."""
 
 import csv
+import json
 import os
 import subprocess
 import sys
@@ -75,16 +77,48 @@ def test_table_runner_from_the_command_line(tmp_path):
     assert len(r.stderr.strip().splitlines()) == 1
 
 
-@pytest.mark.slow
+def assert_shard_jobs_ran(sweep: Path, log: str, shards: int = 2) -> None:
+    """Every shard job wrote its own episode, with this tree's code, into one table row."""
+    from polo.provenance import source_hash
+
+    runs = sorted(d for d in sweep.iterdir() if (d / "episodes.jsonl").exists())
+    assert [d.name.endswith(f"runner.shard={i}") for i, d in enumerate(runs)] == [True] * shards
+    records = [json.loads(line) for d in runs for line in (d / "episodes.jsonl").read_text()
+               .splitlines()]
+    assert len({r["episode_id"] for r in records}) == len(records) == shards
+    assert {r["code_hash"] for r in records} == {source_hash()}, log[-3000:]
+    assert_table_files(sweep)
+    [row] = table_rows(sweep)
+    assert row["episodes"] == str(shards) and row["status"] == "ok"
+
+
+SHARDED = ("-m", "agent=random", "runner.episodes=2", "runner.max_steps=20", "runner.shard=0,1",
+           "runner.num_shards=2", "runner.progress=false")
+
+
 def test_submitit_local_launcher(tmp_path):
-    r = run("-m", "agent=random", "runner.episodes=1", "runner.max_steps=20",
-            "runner.progress=false", "hydra/launcher=submitit_local",
-            "hydra.launcher.timeout_min=10", f"hydra.sweep.dir={tmp_path}")
+    """The Slurm launcher's plugin (submitit) through its local executor: hydra/launcher=
+    slurm_local, the same per-job resources as hydra/launcher=slurm (about 10 s: fast suite)."""
+    r = run(*SHARDED, "hydra/launcher=slurm_local", "hydra.launcher.timeout_min=10",
+            f"hydra.sweep.dir={tmp_path}")
     assert r.returncode == 0, r.stderr[-3000:]
     assert (tmp_path / ".submitit").is_dir()
-    assert_table_files(tmp_path)
-    [row] = table_rows(tmp_path)
-    assert row["episodes"] == "1" and row["status"] == "ok"
+    assert len(list((tmp_path / ".submitit").glob("*/*_submitted.pkl"))) == 2
+    assert_shard_jobs_ran(tmp_path, r.stdout + r.stderr)
+
+
+@pytest.mark.slow
+def test_ray_launcher_on_a_local_cluster(tmp_path):
+    """hydra/launcher=ray_local starts a local Ray cluster (2 CPUs) and runs one job per task."""
+    pytest.importorskip("ray", reason="the ray extra is not installed (pip install -e '.[ray]')")
+    pytest.importorskip("hydra_plugins.hydra_ray_launcher",
+                        reason="the ray extra is not installed (pip install -e '.[ray]')")
+    r = run(*SHARDED, "hydra/launcher=ray_local", "hydra.launcher.ray.init.num_cpus=2",
+            f"hydra.sweep.dir={tmp_path}")
+    log = r.stdout + r.stderr
+    assert r.returncode == 0, log[-3000:]
+    assert "Ray Launcher is launching 2 jobs" in log
+    assert_shard_jobs_ran(tmp_path, log)
 
 
 @pytest.mark.slow

@@ -182,7 +182,7 @@ def test_row_sets_agent_beta_detector(row):
     assert cfg.hydra.runtime.choices.detector == detector
 
 
-@pytest.mark.parametrize("launcher", ["slurm", "local", "joblib", "submitit_local"])
+@pytest.mark.parametrize("launcher", ["slurm", "slurm_local", "local", "joblib", "submitit_local"])
 def test_launchers_compose(launcher):
     cfg = _compose([f"hydra/launcher={launcher}"])
     assert "_target_" in cfg.hydra.launcher

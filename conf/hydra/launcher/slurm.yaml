@@ -3,7 +3,7 @@
 # Eval jobs are CPU-bound (MuJoCo rendering, mapping, scoring) and single-GPU at most (POLoNet);
 # fan a slow row out with runner.shard / runner.num_shards rather than raising timeout_min.
 # Every job resumes from its episodes.jsonl, so a timed-out or pre-empted array can be resubmitted
-# with the same command.
+# with the same command. Try a sweep on this machine first with hydra/launcher=slurm_local.
 defaults:
   - submitit_slurm
   - _self_
