@@ -14,6 +14,11 @@ defaults:
   - experiment: null
 
 seed: 0  # global seed salt (episode seeds derive from episode ids and this)
+# what run.py returns to a Hydra sweeper: null = the runner's result (eval: its summary dict); a
+# key of that result (success, spl, e_d, ...) = that value as a float, the objective of an
+# optimising sweeper (conf/experiment/tune_polonet.yaml). It changes no result (not in the run
+# dir's config identity).
+objective: null
 
 hydra:
   callbacks:

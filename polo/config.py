@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import hashlib
 import logging
+import numbers
 import os
 import re
 import sys
 import traceback
+from collections.abc import Mapping
 from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
@@ -94,8 +96,24 @@ def _root(exc: BaseException) -> BaseException:
     return list(_chain(exc))[-1]
 
 
+def objective_of(result, key: str | None):
+    """What a run returns to Hydra: the runner's ``result`` itself, or, with the config's
+    ``objective`` set to one of its keys, that value as a float (the objective of an optimising
+    sweeper such as Optuna's, which needs a number per job)."""
+    if key is None:
+        return result
+    value = result.get(key) if isinstance(result, Mapping) else None
+    if not isinstance(value, numbers.Real):
+        keys = sorted(k for k, v in result.items() if isinstance(v, numbers.Real)) if isinstance(
+            result, Mapping) else []
+        raise ConfigError("objective", f"{key!r} is not a number the runner returns (numbers: "
+                                       f"{', '.join(keys) or 'none'})")
+    return float(value)
+
+
 def run_from_config(cfg: DictConfig):
-    """Instantiate ``cfg.runner`` (which pulls in the components it names) and run it.
+    """Instantiate ``cfg.runner`` (which pulls in the components it names) and run it; return its
+    result (or the ``objective`` key of it, :func:`objective_of`).
 
     A user error (bad config value, missing checkpoint, corrupt file) prints one line and exits
     with status 2. In a multirun a failing job records its error in its own directory and the
@@ -115,7 +133,7 @@ def run_from_config(cfg: DictConfig):
         runner = instantiate(cfg.runner, _convert_="partial")
         if hasattr(runner, "config"):
             runner.config = resolved  # record the resolved config with the results
-        return runner.run()
+        return objective_of(runner.run(), cfg.get("objective"))
     except Exception as exc:  # noqa: BLE001 - turned into one line or re-raised
         user = _user_error(exc)
         if user is None and isinstance(_root(exc), MemoryError):

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Install POLo on a fresh machine: CPU torch first (so nothing pulls a multi-GB CUDA build), then
-# the package. Usage: scripts/setup.sh [--dev]   (--dev adds test, lint and benchmark tools)
+# the package. Usage: scripts/setup.sh [--dev]   (--dev adds test, lint and benchmark tools and
+# the Optuna sweeper of experiment=tune_polonet)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PIP="python -m pip"
@@ -23,7 +24,7 @@ if ! python -c "import torch" >/dev/null 2>&1; then
   fi
 fi
 if [[ "${1:-}" == "--dev" ]]; then
-  $PIP install -q -e ".[dev,bench]"
+  $PIP install -q -e ".[dev,bench,tune]"
 else
   $PIP install -q -e .
 fi

@@ -95,15 +95,35 @@ def _parameters(target: str) -> tuple[dict[str, inspect.Parameter], bool]:
     return params, loose
 
 
+def _missing_plugin(exc: Exception) -> bool:
+    """A composition that failed only because a Hydra plugin of an optional extra is not
+    installed (``experiment=tune_polonet`` without ``.[tune]``: no ``hydra/sweeper/optuna``)."""
+    from hydra.errors import MissingConfigException
+
+    return isinstance(exc, MissingConfigException) and "Could not find 'hydra/" in str(exc)
+
+
+# YAML files the nodes fixture could not compose for want of a Hydra plugin -> why
+LEFT_OUT: dict[str, str] = {}
+
+
 @pytest.fixture(scope="module")
 def nodes():
-    """[(yaml file, composition, node path, target, keys)] over every YAML under conf/."""
+    """[(yaml file, composition, node path, target, keys)] over every YAML under conf/ (those
+    needing an uninstalled Hydra plugin left out, in LEFT_OUT)."""
     out = []
     for f in _yaml_files():
         ov = _overrides(f)
         if ov is None:
             continue
-        cfg = OmegaConf.to_container(compose_config(ov), resolve=False)
+        try:
+            composed = compose_config(ov)
+        except Exception as exc:
+            if _missing_plugin(exc):
+                LEFT_OUT[f.relative_to(CONF_DIR).as_posix()] = str(exc).strip().splitlines()[0]
+                continue
+            raise
+        cfg = OmegaConf.to_container(composed, resolve=False)
         for path, node in _targets(cfg):
             keys = [k for k in node if k not in HYDRA_KEYS]
             out.append((f.relative_to(CONF_DIR).as_posix(), " ".join(ov), path, node["_target_"],
@@ -151,6 +171,14 @@ def test_every_yaml_file_is_composed(nodes):
                    if "_target_" in (OmegaConf.to_container(OmegaConf.load(f)) or {})}
     assert with_target - skipped <= composed
     assert all(s.startswith("hydra/") for s in skipped)
+
+
+def test_configs_of_optional_plugins_compose(nodes):
+    """Configs that need an optional extra's Hydra plugin (the Optuna sweeper: '.[tune]') are
+    checked like the others where it is installed, and skipped, named, where it is not."""
+    if LEFT_OUT:
+        pytest.skip("Hydra plugin not installed: " + "; ".join(f"{f} ({why})"
+                                                            for f, why in LEFT_OUT.items()))
 
 
 def test_yaml_is_the_only_owner_of_its_values(nodes):

@@ -12,6 +12,7 @@ names:
   polo_2d: POLo-2D
   polo_r: POLo-R
   polonet: POLoNet
+  polonet_tuned: POLoNet (tuned on val)
   polo_exact: POLo exact (all candidates)
   random: Random
   oracle: Oracle (ground-truth path)
@@ -19,7 +20,7 @@ names:
 # episode record. Records written before it was recorded (the published archives of 2026-12-16
 # and earlier) fall back to these names of agents that ignore beta; their rows show no beta.
 legacy_beta_free: [random, rl, fbe, max_coverage, max_prob, oracle]
-order: [random, rl, fbe, max_coverage, max_prob, polo_2d, polo_r, polonet, polo_exact, oracle]
+order: [random, rl, fbe, max_coverage, max_prob, polo_2d, polo_r, polonet, polonet_tuned, polo_exact, oracle]
 rows:
   - {agent: polonet, beta: 5.0, detector: detic_like, success: 20.3}
   - {agent: polonet, beta: 5.0, detector: gt, success: 56.7}

@@ -1,0 +1,17 @@
+# @package _global_
+# Results-table row: POLoNet (tuned on val), detic_like perception; agent.beta, agent.lambda_
+# are the best trial's of the tuning study on the val split in multirun/tune_polonet
+# (conf/experiment/tune_polonet.yaml), written by
+#   python scripts/tuned_row.py multirun/tune_polonet --write
+# Not tuned yet: a run of this row stops at its first untuned value.
+# Run it on the test split (the table never tunes on test):
+#   python run.py experiment=paper_table '+row=polonet_tuned'
+defaults:
+  - override /agent: polonet
+  - override /detector: detic_like
+  - _self_
+
+agent:
+  name: polonet_tuned
+  beta: untuned (python scripts/tuned_row.py multirun/tune_polonet --write)
+  lambda_: untuned (python scripts/tuned_row.py multirun/tune_polonet --write)

@@ -1,0 +1,190 @@
+"""Tuning on val (experiment=tune_polonet): the objective a run returns, the experiment's search
+space, the resumable Optuna sweeper (hydra_plugins/polo_optuna_sweeper.py), the tuned test row
+(conf/row/polonet_tuned.yaml, written by scripts/tuned_row.py) and a tiny real study (slow).
+Tests that need the tune extra skip without it."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from omegaconf import OmegaConf
+
+from polo.config import objective_of
+from polo.errors import ConfigError
+from polo.metrics.episode import METRIC_KEYS
+from polo.testing import CONF_DIR, compose_config
+
+ROOT = Path(__file__).resolve().parents[1]
+ROW = CONF_DIR / "row" / "polonet_tuned.yaml"
+
+
+def _script():
+    spec = importlib.util.spec_from_file_location("tuned_row", ROOT / "scripts" / "tuned_row.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _optuna():
+    pytest.importorskip("hydra_plugins.hydra_optuna_sweeper",
+                        reason="the tune extra is not installed (pip install -e '.[tune]')")
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    return optuna
+
+
+def test_objective_is_a_number_of_the_runner_result():
+    summary = {"agent": "polonet", "success": 0.25, "spl": 0.1, "metrics": {}}
+    assert objective_of(summary, None) is summary  # other runners: their result, unchanged
+    assert objective_of(summary, "success") == 0.25
+    with pytest.raises(ConfigError, match="objective.*'sucess'.*spl, success"):
+        objective_of(summary, "sucess")
+    with pytest.raises(ConfigError, match="objective"):
+        objective_of(None, "success")  # e.g. a runner that returns nothing
+
+
+def test_objective_is_not_part_of_a_run_dirs_identity():
+    from polo.provenance import config_hash
+
+    cfg = {"runner": {"split": "val"}, "seed": 0}
+    assert config_hash({**cfg, "objective": "success"}) == config_hash(cfg)
+
+
+def test_tune_experiment_search_space_names_real_keys():
+    _optuna()
+    cfg = compose_config(["experiment=tune_polonet"])
+    assert str(cfg.hydra.mode).endswith("MULTIRUN")
+    assert cfg.runner.split == "val" and cfg.runner.episodes == 50
+    assert cfg.objective in METRIC_KEYS and cfg.hydra.sweeper.direction == "maximize"
+    sweeper = cfg.hydra.sweeper
+    assert sweeper._target_ == "hydra_plugins.polo_optuna_sweeper.ResumableOptunaSweeper"
+    assert sweeper.sampler._target_.endswith("TPESampler") and sweeper.sampler.seed is not None
+    assert sweeper.storage == f"sqlite:///{cfg.hydra.sweep.dir}/optuna.db"
+    assert sweeper.n_trials == 20 and sweeper.study_name
+    assert set(sweeper.params) == {"agent.beta", "agent.lambda_"}
+    for key, space in sweeper.params.items():
+        value = OmegaConf.select(cfg, key, default=None)
+        assert isinstance(value, float), f"{key} is not a float of the composed config"
+        assert space.startswith("tag(log, interval(")
+    # the tuned row sets exactly the tuned keys, untuned until the study fills them in
+    row = OmegaConf.load(ROW)
+    assert {k: OmegaConf.select(row, k) for k in sweeper.params} == dict.fromkeys(
+        sweeper.params, _script().PLACEHOLDER)
+
+
+def test_search_space_of_a_command_line_sweep_is_added(tmp_path):
+    """The delta of a scorer that has one (POLo-R) joins the space from the command line."""
+    _optuna()
+    from hydra_plugins.hydra_optuna_sweeper._impl import create_params_from_overrides
+
+    cfg = compose_config(["experiment=tune_polonet", "agent=polo_r"])
+    args = [f"{k}={v}" for k, v in cfg.hydra.sweeper.params.items()]
+    space, fixed = create_params_from_overrides(
+        [*args, "agent.scorer.delta=tag(log, interval(0.005, 0.3))"])
+    assert set(space) == {"agent.beta", "agent.lambda_", "agent.scorer.delta"} and not fixed
+    assert space["agent.scorer.delta"].low > cfg.mapper.p0  # delta > p0 in the whole range
+    assert OmegaConf.select(cfg, "agent.scorer.delta") is not None
+
+
+def test_sweeper_refuses_to_tune_on_test():
+    _optuna()
+    from hydra.utils import instantiate
+
+    cfg = compose_config(["experiment=tune_polonet", "runner.split=test"])
+    sweeper = instantiate(cfg.hydra.sweeper)
+    with pytest.raises(ConfigError, match="runner.split"):
+        sweeper.setup(hydra_context=None, task_function=None, config=cfg)
+
+
+def test_resume_counts_complete_trials_and_requeues_interrupted_ones(tmp_path):
+    optuna = _optuna()
+    from optuna.distributions import UniformDistribution
+    from optuna.trial import TrialState
+
+    from hydra_plugins.polo_optuna_sweeper import resume_study, sqlite_path
+
+    storage = f"sqlite:///{tmp_path}/optuna.db"
+    assert sqlite_path(storage) == tmp_path / "optuna.db" and sqlite_path(None) is None
+    study = optuna.create_study(study_name="s", storage=storage, direction="maximize")
+    space = {"agent.beta": UniformDistribution(0.5, 20.0)}
+    done = study.ask(space)
+    study.tell(done, 0.5)
+    stale = study.ask(space)  # the sweep was killed while this trial ran
+    assert resume_study(study, 4) == 3
+    assert [t.state for t in study.trials] == [TrialState.COMPLETE, TrialState.FAIL,
+                                               TrialState.WAITING]
+    assert study.ask(space).params == stale.params  # the same run dir resumes
+    assert resume_study(optuna.load_study(study_name="s", storage=storage), 1) == 0
+
+
+def test_tuned_row_file_is_the_scripts_template():
+    m = _script()
+    params = {"agent.beta": m.PLACEHOLDER, "agent.lambda_": m.PLACEHOLDER}
+    assert ROW.read_text() == m.row_text("polonet", "detic_like", params, "multirun/tune_polonet",
+                                         m.UNTUNED, title=m._title("polonet"))
+    filled = OmegaConf.create(m.row_text("polonet", "detic_like", {"agent.beta": 2.5,
+                                                                  "agent.lambda_": 0.05},
+                                         "multirun/tune_polonet", "Study ..."))
+    assert filled.agent == {"name": "polonet_tuned", "beta": 2.5, "lambda_": 0.05}
+    names = OmegaConf.load(CONF_DIR / "table" / "paper.yaml")
+    assert names.names.polonet_tuned == "POLoNet (tuned on val)"
+    assert "polonet_tuned" in names.order
+
+
+def test_untuned_row_is_a_test_row_that_refuses_to_run():
+    from polo.testing import make
+
+    overrides = ["experiment=paper_table", "+row=polonet_tuned"]
+    cfg = compose_config(overrides)
+    assert cfg.agent.name == "polonet_tuned" and cfg.runner.split == "test"
+    with pytest.raises(ConfigError, match=r"agent\.(beta|lambda_).*untuned \(python scripts"):
+        make("agent", overrides)  # not POLoNet's defaults under the tuned row's name
+
+
+def _run(*args, cwd=ROOT, timeout=900):
+    env = {**os.environ, "MUJOCO_GL": "egl"}
+    return subprocess.run([sys.executable, *args], cwd=cwd, env=env, capture_output=True,
+                          text=True, timeout=timeout)
+
+
+@pytest.mark.slow
+def test_tiny_study_runs_resumes_and_gives_a_row(tmp_path):
+    optuna = _optuna()
+    sweep = tmp_path / "study"
+    args = (str(ROOT / "run.py"), "experiment=tune_polonet", "hydra.sweeper.n_trials=2",
+            "runner.episodes=1", "runner.max_steps=20", f"hydra.sweep.dir={sweep}")
+    r = _run(*args)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "is launching 2 jobs" in r.stdout + r.stderr  # one batch of 2 trials through joblib
+    trials = optuna.load_study(study_name="tune_polonet", storage=f"sqlite:///{sweep}/optuna.db"
+                               ).trials
+    assert [t.state.name for t in trials] == ["COMPLETE", "COMPLETE"]
+    for t in trials:
+        assert 0.0 <= t.value <= 1.0 and set(t.params) == {"agent.beta", "agent.lambda_"}
+    runs = sorted(p.parent for p in sweep.glob("*/episodes.jsonl"))
+    assert len(runs) == 2
+    for run in runs:
+        [rec] = [json.loads(line) for line in (run / "episodes.jsonl").read_text().splitlines()]
+        assert rec["episode_id"].startswith("val_") and rec["agent"] == "polonet"
+    best = OmegaConf.load(sweep / "optimization_results.yaml")
+    assert set(best.best_params) == {"agent.beta", "agent.lambda_"}
+    assert (sweep / "table.md").exists()
+    before = {run: (run / "episodes.jsonl").read_bytes() for run in runs}
+    r = _run(*args)  # the same command: the study is complete, nothing runs again
+    assert r.returncode == 0, r.stderr[-3000:]
+    log = r.stdout + r.stderr
+    assert "2 of 2 trials complete" in log and "is launching" not in log
+    assert {run: (run / "episodes.jsonl").read_bytes() for run in runs} == before
+    r = _run(str(ROOT / "scripts" / "tuned_row.py"), str(sweep))
+    assert r.returncode == 0, r.stderr[-3000:]
+    row = OmegaConf.create(r.stdout.split("--- conf/row/polonet_tuned.yaml ---\n", 1)[1])
+    assert row.agent.name == "polonet_tuned"
+    assert {"agent.beta": row.agent.beta, "agent.lambda_": row.agent.lambda_} == dict(
+        best.best_params)
