@@ -9,6 +9,7 @@ names:
   polo_2d: POLo-2D
   polo_r: POLo-R
   polonet: POLoNet
+  polonet_tuned: POLoNet (tuned on val)
   polo_exact: POLo exact (all candidates)
   random: Random
   oracle: Oracle (ground-truth path)
@@ -16,7 +17,7 @@ names:
 # episode record. Records written before it was recorded (the published archives of 2026-12-16
 # and earlier) fall back to these names of agents that ignore beta; their rows show no beta.
 legacy_beta_free: [random, rl, fbe, max_coverage, max_prob, oracle]
-order: [random, rl, fbe, max_coverage, max_prob, polo_2d, polo_r, polonet, polo_exact, oracle]
+order: [random, rl, fbe, max_coverage, max_prob, polo_2d, polo_r, polonet, polonet_tuned, polo_exact, oracle]
 # The paper's Table II: 200 test episodes, DETIC perception (detector: detic_like, the default of
 # a row here). Its E/D and CP/D are ratios of sums (total area over total path length), as the
 # authors' code computes them, so they stand beside our ratio-of-sums aggregates. With
