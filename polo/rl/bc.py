@@ -219,6 +219,12 @@ def behaviour_clone(
                           "episodes; set runner.bc.failed=no_stop to use the others)")
     train, val = split_episodes(episodes, params.val_fraction)
     rng = np.random.default_rng(seed)
+    torch.manual_seed(seed)
+    # SB3 initialises the action head with gain 0.01 (near-uniform first actions for PPO), which
+    # also scales every gradient reaching the LSTM and the features by 0.01: cloning then sits on
+    # the constant-marginal plateau for epochs. A unit-gain head starts it learning at once.
+    torch.nn.init.orthogonal_(policy.action_net.weight, gain=1.0)
+    torch.nn.init.zeros_(policy.action_net.bias)
     actor = actor_parameters(policy)
     opt = torch.optim.Adam(actor, lr=params.learning_rate)
     weights = _class_weights(policy, params)
