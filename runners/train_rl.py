@@ -386,6 +386,7 @@ class TrainRLRunner:
         eval_every: int,
         init_stop_bias: float,
         resume: bool,
+        resume_from: str | None,
         checkpoint_every: int,
         keep_checkpoints: int,
         max_wall_s: float | None,
@@ -459,6 +460,13 @@ class TrainRLRunner:
         self.bc_demo_env_steps = 0
         self.init_stop_bias = float(init_stop_bias)
         self.resume = bool(resume)
+        self.resume_from = None if resume_from in (None, "") else Path(resume_from)
+        if self.resume_from is not None and not self.resume_from.is_file():
+            from polo.errors import CheckpointError
+
+            raise CheckpointError(f"runner.resume_from: {self.resume_from} not found (a policy or "
+                                  "checkpoint zip of runner=train_rl, e.g. "
+                                  "polo/assets/rl/policy.zip)")
         self.checkpoint_every, self.keep_checkpoints = int(checkpoint_every), int(keep_checkpoints)
         self.max_wall_s = None if max_wall_s is None else float(max_wall_s)
         self.logger = logger
@@ -536,6 +544,30 @@ class TrainRLRunner:
             if v is not None and math.isfinite(float(v)):
                 row[f"train/{key}"] = float(v)
         return row
+
+    def _seed_from(self, path: Path) -> tuple[int, Path]:
+        """Start an empty run dir from a committed policy (``runner.resume_from``): the policy
+        becomes ``checkpoints/ppo_<its timesteps>.zip`` and the ``train_log.jsonl`` beside it (if
+        any) the run's log, so the run continues that training where it stopped."""
+        import shutil
+        import zipfile
+
+        try:
+            with zipfile.ZipFile(path) as z:
+                steps = int(json.loads(z.read("data"))["num_timesteps"])
+        except (OSError, KeyError, ValueError, zipfile.BadZipFile) as exc:
+            from polo.errors import CheckpointError
+
+            raise CheckpointError(f"runner.resume_from: {path} is not a policy zip of "
+                                  f"runner=train_rl ({type(exc).__name__})") from None
+        self.checkpoint_dir.mkdir(parents=True, exist_ok=True)
+        dest = self.checkpoint_dir / f"ppo_{steps}.zip"
+        shutil.copyfile(path, dest)
+        log_src = path.parent / "train_log.jsonl"
+        if log_src.is_file() and not self.log_path.exists():
+            shutil.copyfile(log_src, self.log_path)
+        log.info("train_rl: run dir seeded from %s (%d timesteps)", path, steps)
+        return steps, dest
 
     # -- phases ------------------------------------------------------------------------------
     @staticmethod
@@ -675,6 +707,8 @@ class TrainRLRunner:
         torch.set_num_threads(self.torch_threads)
         self.output_dir.mkdir(parents=True, exist_ok=True)
         found = latest_checkpoint(self.checkpoint_dir)
+        if found is None and self.resume_from is not None:
+            found = self._seed_from(self.resume_from)
         if (found is not None or (self.checkpoint_dir / BC_CHECKPOINT).is_file()) \
                 and not self.resume:
             raise ConfigError(

@@ -215,3 +215,28 @@ def test_cloning_needs_the_recurrent_policy_and_known_keys(demos_dir, tmp_path):
         _train(tmp_path, demos_dir, algo="ppo")
     with pytest.raises(ConfigError, match="runner.bc.epoch"):
         make("runner", ["runner=train_rl"], output_dir=str(tmp_path), bc={"epoch": 3})
+
+
+def test_resume_from_a_committed_policy_continues_its_training(bc_ppo, demos_dir, tmp_path):
+    """``runner.resume_from``: an empty run dir starts from a policy zip and the log beside it
+    (how training continues from the committed policy on a fresh machine)."""
+    from polo.errors import CheckpointError
+
+    out, _ = bc_ppo
+    shipped = tmp_path / "assets"
+    shipped.mkdir()
+    (shipped / "policy.zip").write_bytes((out / "policy.zip").read_bytes())
+    (shipped / "train_log.jsonl").write_text((out / "train_log.jsonl").read_text())
+    done = json.loads((out / "train_summary.json").read_text())["timesteps"]
+    run = tmp_path / "run"
+    summary = _train(run, demos_dir, total_timesteps=done + 32, eval_episodes=0,
+                     resume_from=str(shipped / "policy.zip")).run()
+    assert summary["timesteps"] == done + 32
+    rows = [json.loads(x) for x in (run / "train_log.jsonl").read_text().splitlines()]
+    shipped_rows = [json.loads(x) for x in (shipped / "train_log.jsonl").read_text().splitlines()]
+    n_bc = sum(r["phase"] == "bc_epoch" for r in shipped_rows)
+    assert n_bc > 0 and sum(r["phase"] == "bc_epoch" for r in rows) == n_bc  # not cloned again
+    assert [r["timesteps"] for r in rows if r["phase"] == "ppo"][-1] == done + 32
+    assert sum(r["phase"] == "bc" for r in rows) == 1  # the shipped log came along
+    with pytest.raises(CheckpointError, match="runner.resume_from.*not found"):
+        _train(tmp_path / "x", demos_dir, resume_from=str(tmp_path / "nope.zip"))

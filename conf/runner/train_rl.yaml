@@ -52,6 +52,7 @@ vf_coef: 0.5
 max_grad_norm: 0.5
 init_stop_bias: -3.0  # from scratch only: added to the initial STOP logit (else 1 in 4 ends it)
 resume: true          # continue from the newest checkpoint in the run dir
+resume_from: null     # an empty run dir starts from this policy zip (+ its train_log.jsonl), e.g. polo/assets/rl/policy.zip
 checkpoint_every: 10000
 keep_checkpoints: 3
 max_wall_s: null      # stop early (and save) after this many seconds of training
