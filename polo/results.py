@@ -46,6 +46,27 @@ def append_jsonl(path: str | Path, record: dict) -> None:
         os.fsync(f.fileno())
 
 
+def read_records(path: str | Path) -> list[dict]:
+    """Every record of a ``.jsonl`` or gzip-compressed ``.jsonl.gz`` file (published results);
+    DataFileError naming the file if it cannot be read."""
+    import gzip
+
+    path = Path(path)
+    try:
+        if path.name.endswith(".gz"):
+            with gzip.open(path, "rt", encoding="utf-8") as f:
+                lines = f.read().splitlines()
+        else:
+            lines = path.read_text(encoding="utf-8").splitlines()
+        records = [json.loads(line) for line in lines if line.strip()]
+    except (OSError, ValueError, EOFError) as exc:
+        raise DataFileError(f"{path}: unreadable records file ({type(exc).__name__}: "
+                            f"{str(exc).splitlines()[0] if str(exc) else ''})") from None
+    if not all(isinstance(r, dict) for r in records):
+        raise DataFileError(f"{path}: unreadable records file (a line is not a JSON object)")
+    return records
+
+
 def read_jsonl(path: str | Path, *, repair: bool = False) -> tuple[list[dict], list[int]]:
     """Read records; return (records, numbers of corrupt lines).
 

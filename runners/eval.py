@@ -30,7 +30,7 @@ from polo.episode import run_episode
 from polo.errors import ConfigError, PoloError, check_choice, check_int, check_range
 from polo.metrics.episode import METRIC_KEYS, aggregate
 from polo.provenance import code_version, config_hash, display_path, source_hash, strip_config
-from polo.results import append_jsonl, jsonable, read_jsonl, write_text_atomic
+from polo.results import append_jsonl, jsonable, read_jsonl, read_records, write_text_atomic
 from polo.scoring.polo import check_delta_above_prior
 
 log = logging.getLogger(__name__)
@@ -92,6 +92,11 @@ class EvalRunner:
         config: the resolved config, stored with the results.
         accept_code_change: resume a run dir whose episodes came from other code (a different
             ``code_hash``) instead of refusing; the summary then lists every code hash.
+        seed_records: records (``episodes*.jsonl.gz`` or ``.jsonl``, e.g. committed published
+            results) that an empty run dir starts from: those of this config (same
+            ``config_hash``) and of this run's episodes are copied in, then the run resumes as
+            from its own records (so other code is refused unless ``accept_code_change``). A
+            missing file starts the run from scratch.
     """
 
     def __init__(
@@ -114,6 +119,7 @@ class EvalRunner:
         labels: dict | None,
         seed: int,
         accept_code_change: bool,
+        seed_records: str | None,
         config: dict | None = None,
     ):
         check_choice("runner.split", split, ("train", "val", "test"))
@@ -141,6 +147,7 @@ class EvalRunner:
         self.config = config or {}
         self.seed = seed
         self.accept_code_change = bool(accept_code_change)
+        self.seed_records = None if seed_records in (None, "") else Path(seed_records)
         self._lock: RunDirLock | None = None
 
     # -- files -------------------------------------------------------------------------------
@@ -161,6 +168,8 @@ class EvalRunner:
         cfg_path = self.output_dir / "run_config.json"
         mine = strip_config(self.config)
         self._config_hash = config_hash(self.config)
+        if self.seed_records is not None and not self.episodes_path.exists():
+            self._seed_from_records(self.seed_records)
         done, _ = read_jsonl(self.episodes_path, repair=True)
         theirs = None
         if cfg_path.exists():
@@ -189,6 +198,23 @@ class EvalRunner:
                                   "runner.accept_code_change=true to mix them")
         self._write_json("run_config.json", mine, sort_keys=True)
         return done
+
+    def _seed_from_records(self, path: Path) -> None:
+        """Copy the records of ``path`` that belong to this run into its empty episodes file."""
+        if not path.is_file():
+            log.info("runner.seed_records: %s not found; starting from scratch", path)
+            return
+        records = read_records(path)
+        wanted = {e.episode_id for e in self._episode_list()}
+        mine = [r for r in records if r.get("config_hash") == self._config_hash
+                and r.get("episode_id") in wanted]
+        log.info("runner.seed_records: %d of %d records of %s belong to this run", len(mine),
+                 len(records), display_path(path))
+        try:
+            for r in mine:
+                append_jsonl(self.episodes_path, r)
+        except OSError as exc:
+            raise _os_error(self.output_dir, exc) from None
 
     def _episode_list(self):
         eps = self.sim.episodes(self.split, self.episodes)

@@ -15,6 +15,7 @@ max_steps: null     # null = the simulator's limit (1250)
 checked_distance: 1.5  # m, CP/D: a promising cell is checked once seen within this distance
 progress: true      # tqdm progress bar
 accept_code_change: false  # true: resume a run dir whose episodes came from other code
+seed_records: null  # records (.jsonl[.gz]) an empty run dir starts from (this config's episodes only)
 seed: ${seed}
 labels:
   agent: ${agent.name}

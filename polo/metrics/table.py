@@ -188,16 +188,16 @@ def _error_line(path: Path) -> str:
 def _read_archives(sweep_dir: Path) -> list[RunDir]:
     """Committed, compressed records (``episodes*.jsonl.gz``): one run each, read as they are (no
     run config or request beside them; rows are told apart by the records' ``config_hash``)."""
-    import gzip
+    from polo.errors import DataFileError
+    from polo.results import read_records
 
     out = []
     for gz in sorted(sweep_dir.rglob("episodes*.jsonl.gz")):
         run = RunDir(path=gz.with_name(gz.name.removesuffix(".jsonl.gz")))
         try:
-            with gzip.open(gz, "rt", encoding="utf-8") as f:
-                run.records = [json.loads(line) for line in f if line.strip()]
-        except (OSError, ValueError, EOFError) as exc:
-            run.error = f"{gz.name}: unreadable ({exc})"
+            run.records = read_records(gz)
+        except DataFileError as exc:
+            run.error = f"{gz.name}: unreadable ({str(exc).split(': ', 1)[-1]})"
         out.append(run)
     return out
 

@@ -1,0 +1,61 @@
+"""``runner.seed_records``: a run dir starts from committed (compressed) records, so a published
+table resumes on a new machine instead of starting over (issue 18)."""
+
+from __future__ import annotations
+
+import gzip
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _run(*args: str) -> subprocess.CompletedProcess:
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    return subprocess.run([sys.executable, "run.py", "agent=random", "runner.max_steps=5",
+                           "runner.progress=false", *args], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=180)
+
+
+def _records(run_dir: Path) -> list[dict]:
+    return [json.loads(x) for x in (run_dir / "episodes.jsonl").read_text().splitlines()]
+
+
+def test_an_empty_run_dir_resumes_from_compressed_records(tmp_path):
+    first = tmp_path / "published"
+    res = _run("runner.episodes=2", f"hydra.run.dir={first}")
+    assert res.returncode == 0, res.stderr[-2000:]
+    published = tmp_path / "episodes_random.jsonl.gz"
+    with gzip.open(published, "wt") as f:
+        f.write((first / "episodes.jsonl").read_text())
+
+    # same config, one episode more: the two published records are taken, one episode runs
+    again = tmp_path / "again"
+    res = _run("runner.episodes=3", f"runner.seed_records={published}", f"hydra.run.dir={again}")
+    assert res.returncode == 0, res.stderr[-2000:]
+    recs = _records(again)
+    assert len(recs) == 3 and recs[:2] == _records(first)
+    assert recs[2]["episode_id"] not in {r["episode_id"] for r in recs[:2]}
+
+    # another config (another step limit): nothing is taken, every episode runs
+    other = tmp_path / "other"
+    res = _run("runner.episodes=2", "runner.max_steps=6", f"runner.seed_records={published}",
+               f"hydra.run.dir={other}")
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert [r["finished_at"] for r in _records(other)] != [r["finished_at"] for r in recs[:2]]
+    assert all(r["config_hash"] != recs[0]["config_hash"] for r in _records(other))
+
+
+def test_a_corrupt_records_file_is_one_line_and_a_missing_one_starts_afresh(tmp_path):
+    bad = tmp_path / "episodes_x.jsonl.gz"
+    bad.write_bytes(b"\x1f\x8b not really gzip")
+    res = _run("runner.episodes=1", f"runner.seed_records={bad}", f"hydra.run.dir={tmp_path / 'a'}")
+    assert res.returncode == 2
+    lines = [ln for ln in res.stderr.strip().splitlines() if ln.strip()]
+    assert len(lines) == 1 and "episodes_x.jsonl.gz" in lines[0] and "unreadable" in lines[0]
+    res = _run("runner.episodes=1", f"runner.seed_records={tmp_path / 'none.jsonl.gz'}",
+               f"hydra.run.dir={tmp_path / 'b'}")
+    assert res.returncode == 0 and len(_records(tmp_path / "b")) == 1
