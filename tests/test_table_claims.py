@@ -236,7 +236,7 @@ def test_paper_claims_on_a_full_sweep(tmp_path):
 def test_paper_claims_not_testable_without_their_rows(tmp_path):
     s = _sweep(tmp_path, [("polonet", 5.0, 30), ("max_coverage", None, 10)])
     got = {c["id"]: c["verdict"] for c in check_claims(build_table(s), PAPER)}
-    assert got["C1"] == ("not testable: rows missing: RL (BC + PPO), FBE, Max Object Prob., "
+    assert got["C1"] == ("not testable: rows missing: RL (BC), FBE, Max Object Prob., "
                          "POLo-2D β=5, POLo-R β=5, POLoNet β=1, POLoNet β=3")
     assert got["C5"] == "not testable: rows missing: POLoNet β=5 (gt)"
     s = _sweep(tmp_path / "b", [("polonet", 5.0, 10), ("max_coverage", None, 30)])

@@ -2,7 +2,7 @@
 # compared episode by episode, and the paper's claims checked on our test split.
 # Never fill in a number that is not in the paper.
 names:
-  rl: RL (BC + PPO)
+  rl: RL (BC)
   fbe: FBE
   max_coverage: Max Coverage
   max_prob: Max Object Prob.
