@@ -25,19 +25,29 @@ def _records(run_dir: Path) -> list[dict]:
 
 
 def test_an_empty_run_dir_resumes_from_compressed_records(tmp_path):
-    first = tmp_path / "published"
-    res = _run("runner.episodes=2", f"hydra.run.dir={first}")
+    sys.path.insert(0, str(ROOT / "scripts"))
+    from publish_records import main as publish
+
+    first = tmp_path / "sweep" / "+row=random"
+    res = _run("runner.episodes=2", f"hydra.run.dir='{first}'")
     assert res.returncode == 0, res.stderr[-2000:]
-    published = tmp_path / "episodes_random.jsonl.gz"
-    with gzip.open(published, "wt") as f:
-        f.write((first / "episodes.jsonl").read_text())
+    assert publish([str(tmp_path / "sweep"), str(tmp_path / "pub")]) == 0
+    published = tmp_path / "pub" / "episodes_random.jsonl.gz"
+    with gzip.open(published, "rt") as f:
+        assert sorted(json.loads(x)["episode_id"] for x in f) == sorted(
+            r["episode_id"] for r in _records(first))
+    before = published.read_bytes()
+    assert publish([str(tmp_path / "sweep"), str(tmp_path / "pub")]) == 0
+    assert published.read_bytes() == before  # same records, same bytes
 
     # same config, one episode more: the two published records are taken, one episode runs
     again = tmp_path / "again"
     res = _run("runner.episodes=3", f"runner.seed_records={published}", f"hydra.run.dir={again}")
     assert res.returncode == 0, res.stderr[-2000:]
     recs = _records(again)
-    assert len(recs) == 3 and recs[:2] == _records(first)
+    assert len(recs) == 3
+    assert sorted(recs[:2], key=lambda r: r["episode_id"]) == sorted(
+        _records(first), key=lambda r: r["episode_id"])
     assert recs[2]["episode_id"] not in {r["episode_id"] for r in recs[:2]}
 
     # another config (another step limit): nothing is taken, every episode runs

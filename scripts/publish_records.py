@@ -1,0 +1,74 @@
+"""Publish a sweep's per-episode records: one compressed ``episodes_<row>.jsonl.gz`` per row.
+
+    python scripts/publish_records.py outputs/test200 docs/results/test200
+
+Every run dir of the sweep named ``+row=<row>`` (plus any shard keys) contributes its
+``episodes.jsonl``; the shards of a row are merged, records sorted by episode id, and written
+gzip-compressed with a fixed timestamp (the same records give the same bytes). An existing archive
+of a row is merged with the new records (the newer record of an episode wins), so publishing as
+rows or shards finish only ever adds. ``runner=table runner.sweep_dir=<out>`` rebuilds the table
+from the archives alone, and ``experiment=paper_table`` seeds each row's run dir from them
+(``runner.seed_records``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import gzip
+import io
+import json
+import re
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from polo.results import read_jsonl, read_records  # noqa: E402
+
+ROW_RE = re.compile(r"(?:^|,)\+row=([A-Za-z0-9_]+)(?:,|$)")
+
+
+def row_of(run_dir: Path) -> str | None:
+    m = ROW_RE.search(run_dir.name)
+    return m.group(1) if m else None
+
+
+def write_archive(path: Path, records: list[dict]) -> None:
+    buf = io.BytesIO()
+    with gzip.GzipFile(fileobj=buf, mode="wb", mtime=0) as f:
+        for r in records:
+            f.write((json.dumps(r, separators=(",", ":"), sort_keys=True) + "\n").encode())
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_bytes(buf.getvalue())
+    tmp.replace(path)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("sweep_dir", type=Path)
+    ap.add_argument("out_dir", type=Path)
+    ap.add_argument("--rows", nargs="*", help="only these rows (default: every +row= run dir)")
+    args = ap.parse_args(argv)
+    rows: dict[str, dict[str, dict]] = {}
+    for ep_file in sorted(args.sweep_dir.glob("*/episodes.jsonl")):
+        row = row_of(ep_file.parent)
+        if row is None or (args.rows and row not in args.rows):
+            continue
+        recs, _ = read_jsonl(ep_file)
+        rows.setdefault(row, {}).update({r["episode_id"]: r for r in recs})
+    if not rows:
+        print(f"no +row= run dirs with records under {args.sweep_dir}", file=sys.stderr)
+        return 2
+    args.out_dir.mkdir(parents=True, exist_ok=True)
+    for row, new in sorted(rows.items()):
+        path = args.out_dir / f"episodes_{row}.jsonl.gz"
+        merged = {r["episode_id"]: r for r in read_records(path)} if path.exists() else {}
+        merged.update(new)
+        records = [merged[k] for k in sorted(merged)]
+        write_archive(path, records)
+        print(f"{row}: {len(records)} episodes -> {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
