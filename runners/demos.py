@@ -49,18 +49,25 @@ def _fname(episode_id: str) -> str:
 
 
 class DemoRecorder:
-    """A :class:`polo.types.Recorder` that keeps the RL observation and the action of each step."""
+    """A :class:`polo.types.Recorder` that keeps the RL observation and the action of each step.
 
-    def __init__(self, spec: ObsSpec):
+    ``labels``: an object whose ``last_label`` is the action to record for the step just taken
+    (a :class:`DaggerDriver`: the expert's choice where the learner drove); None records the
+    executed action. The observation's previous action is always the executed one.
+    """
+
+    def __init__(self, spec: ObsSpec, labels=None):
         self.spec = spec
+        self.labels = labels
         self.images: list[np.ndarray] = []
         self.states: list[np.ndarray] = []
         self.actions: list[int] = []
+        self._executed: list[int] = []
         self._start = None
         self._goal = ""
 
     def start_episode(self, episode, house, truth) -> None:
-        self.images, self.states, self.actions = [], [], []
+        self.images, self.states, self.actions, self._executed = [], [], [], []
         self._start, self._goal = None, episode.goal_category
 
     def log_step(self, step, percept, action, info, metrics) -> None:
@@ -68,13 +75,52 @@ class DemoRecorder:
             self._start = percept.obs.pose  # the episode start: the env's GPS origin
         o = build_observation(self.spec, percept.obs, percept.detection, start=self._start,
                               step=step, goal_category=self._goal,
-                              prev_action=self.actions[-1] if self.actions else None)
+                              prev_action=self._executed[-1] if self._executed else None)
         self.images.append(o["image"])
         self.states.append(o["state"])
-        self.actions.append(int(action))
+        self._executed.append(int(action))
+        self.actions.append(int(action if self.labels is None else self.labels.last_label))
 
     def end_episode(self, result: dict) -> None:
         return None
+
+
+class DaggerDriver:
+    """DAgger's data collection as an agent: the ``learner`` (an ``agent=rl`` policy) drives
+    and the ``expert`` labels. Both see every percept (the expert keeps its own map along the
+    learner's path); each step executes the learner's action, or with probability ``mix`` the
+    expert's, and :attr:`last_label` is the expert's choice there."""
+
+    uses_beta = False
+    needs_truth = False
+
+    def __init__(self, expert, learner, mix: float):
+        self.expert, self.learner, self.mix = expert, learner, float(mix)
+        self.uses_maps = bool(getattr(expert, "uses_maps", False))
+        self.name = f"{getattr(expert, 'name', 'expert')}_dagger"
+        self._rng = np.random.default_rng(0)
+        self.last_label: int | None = None
+        self.last_info = None
+
+    def seed(self, seed: int) -> None:
+        for a in (self.expert, self.learner):
+            if hasattr(a, "seed"):
+                a.seed(seed)
+        self._rng = np.random.default_rng(seed + 1)
+
+    def reset(self, task, camera) -> None:
+        self.expert.reset(task, camera)
+        self.learner.reset(task, camera)
+        self.last_label = None
+
+    def act(self, percept):
+        label = self.expert.act(percept)
+        mine = self.learner.act(percept)
+        action = label if self._rng.random() < self.mix else mine
+        self.learner._prev_action = int(action)  # the learner observes what was executed
+        self.last_label = int(label)
+        self.last_info = getattr(self.expert, "last_info", None)
+        return action
 
 
 class DemosRunner:
@@ -92,6 +138,10 @@ class DemosRunner:
         obs_width, obs_height, obs_max_steps, obs_prev_action: the RL observation
             (``runner=train_rl``'s ``obs_width``, ``obs_height``, training horizon ``max_steps``
             and ``obs_prev_action``).
+        driver: None = the experts drive; else a policy zip of ``runner=train_rl`` that drives
+            while each expert labels (DAgger, :class:`DaggerDriver`): files go to
+            ``demos/<expert>_dagger/`` and hold the expert's action at the learner's states.
+        driver_mix: with a driver, the probability that a step executes the expert's action.
         progress: tqdm progress bar.
         seed: salt of the per-episode seeds (as ``runner=eval``).
         config: the resolved config (set by ``run.py``; not stored in the files).
@@ -115,6 +165,8 @@ class DemosRunner:
         obs_height: int,
         obs_max_steps: int,
         obs_prev_action: bool,
+        driver: str | None,
+        driver_mix: float,
         progress: bool,
         seed: int,
         config: dict | None = None,
@@ -153,6 +205,17 @@ class DemosRunner:
                             prev_action=bool(obs_prev_action))
         self.sim, self.detector, self.mapper = sim, detector, mapper
         self.agents = {k: agents[k] for k in experts}
+        check_range("runner.driver_mix", driver_mix, 0, 1)
+        self.driver_mix = float(driver_mix)
+        self.learner = None
+        if driver not in (None, ""):
+            from polo.agents.rl_agent import RLAgent
+
+            self.learner = RLAgent(name="rl", policy_path=str(driver), deterministic=False,
+                                   stop_threshold="policy", device="cpu")
+            if self.learner.spec != self.spec:
+                raise ConfigError("runner.driver", f"{driver} observes {self.learner.spec}; the "
+                                  f"demonstrations record {self.spec}")
         self.output_dir = Path(output_dir)
         self.checked_distance = float(checked_distance)
         self.progress = bool(progress)
@@ -163,19 +226,27 @@ class DemosRunner:
     def demo_dir(self) -> Path:
         return self.output_dir / "demos"
 
+    def key(self, expert: str) -> str:
+        """The file group of ``expert``: its name, or ``<name>_dagger`` with a driver."""
+        return expert if self.learner is None else f"{expert}_dagger"
+
     def path(self, expert: str, episode_id: str) -> Path:
-        return self.demo_dir / expert / f"{_fname(episode_id)}.npz"
+        return self.demo_dir / self.key(expert) / f"{_fname(episode_id)}.npz"
 
     def record(self, expert: str, episode) -> dict:
-        """Run ``expert`` on ``episode``; write its file; return the episode's result."""
-        rec = DemoRecorder(self.spec)
+        """Run ``expert`` (or the driver, labelled by it) on ``episode``; write its file; return
+        the episode's result."""
+        agent = self.agents[expert]
+        if self.learner is not None:
+            agent = DaggerDriver(agent, self.learner, self.driver_mix)
+        rec = DemoRecorder(self.spec, labels=agent if self.learner is not None else None)
         result = run_episode(sim=self.sim, detector=self.detector, mapper=self.mapper,
-                             agent=self.agents[expert], episode=episode,
+                             agent=agent, episode=episode,
                              checked_distance=self.checked_distance, recorder=rec,
                              max_steps=self.max_steps, seed=self.seed)
         write_demo(self.path(expert, episode.episode_id), image=np.stack(rec.images),
                    state=np.stack(rec.states), action=np.array(rec.actions),
-                   episode_id=episode.episode_id, expert=expert,
+                   episode_id=episode.episode_id, expert=self.key(expert),
                    goal_category=episode.goal_category, success=bool(result["success"]),
                    spl=float(result["spl"]), steps=int(result["steps"]),
                    code_version=code_version(), obs_spec=json.dumps(self.spec.to_dict()))
@@ -211,7 +282,7 @@ class DemosRunner:
             steps = sum(m["steps"] for m in metas)
             size = sum(f.stat().st_size for f in files)
             n_new = new[x]["steps"]
-            summary["experts"][x] = {
+            summary["experts"][self.key(x)] = {
                 "episodes": len(metas),
                 "successful_episodes": int(sum(bool(m["success"]) for m in metas)),
                 "steps": int(steps),

@@ -170,3 +170,36 @@ def test_config_values_come_from_train_rl_and_bad_values_are_refused(tmp_path):
     oracle = make("agent", ["agent=oracle"])
     with pytest.raises(ConfigError, match="privileged"):
         demos_runner(tmp_path, agents={"oracle": oracle}, experts=["oracle"])
+
+
+def test_dagger_driver_labels_the_learners_states_with_the_experts_actions(first_run, tmp_path):
+    """``runner.driver``: the shipped policy drives, FBE labels. With ``driver_mix=1`` every
+    executed action is the expert's, so the files equal the plain demonstrations; with 0 the
+    learner's path is recorded (the state's previous action is the executed one) while the
+    labels are FBE's."""
+    from polo.agents.rl_agent import DEFAULT_POLICY
+    from polo.rl.demos import read_demo
+    from polo.rl.obs import N_ACTIONS
+
+    runner, out, _ = first_run
+    ep = runner.sim.episodes("train", 1)[0]
+    plain = read_demo(runner.path("fbe", ep.episode_id))
+    mixed = demos_runner(tmp_path / "mix1", experts=["fbe"], episodes=1, driver=DEFAULT_POLICY,
+                         driver_mix=1.0)
+    mixed.run()
+    d1 = read_demo(mixed.path("fbe", ep.episode_id))
+    assert mixed.path("fbe", ep.episode_id).parent.name == "fbe_dagger"
+    assert d1["expert"] == "fbe_dagger"
+    np.testing.assert_array_equal(d1["action"], plain["action"])
+    np.testing.assert_allclose(d1["state"], plain["state"], atol=1e-6)
+
+    learner = demos_runner(tmp_path / "mix0", experts=["fbe"], episodes=1, driver=DEFAULT_POLICY,
+                           driver_mix=0.0)
+    summary = learner.run()
+    d0 = read_demo(learner.path("fbe", ep.episode_id))
+    executed = d0["state"][1:, -N_ACTIONS:].argmax(1)
+    assert len(d0["action"]) >= 2 and set(d0["action"].tolist()) <= {int(a) for a in Action}
+    assert (executed != d0["action"][:-1]).any()  # the learner went its own way
+    assert "fbe_dagger" in summary["experts"]
+    with pytest.raises(ConfigError, match="runner.driver_mix"):
+        demos_runner(tmp_path / "bad", driver=DEFAULT_POLICY, driver_mix=1.5)

@@ -23,5 +23,7 @@ obs_width: ${train_rl.obs_width}        # the RL policy's observation, as runner
 obs_height: ${train_rl.obs_height}
 obs_max_steps: ${train_rl.max_steps}    # the step fraction is relative to the training horizon
 obs_prev_action: ${train_rl.obs_prev_action}
+driver: null               # a runner=train_rl policy zip: it drives, the experts label (DAgger)
+driver_mix: 0.0            # with a driver: probability that a step executes the expert's action
 progress: true
 seed: ${seed}
