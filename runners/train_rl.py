@@ -325,7 +325,8 @@ class TrainRLRunner:
         sim, detector: Hydra configs of the simulator and detector (made into factories: each
             worker builds its own), or instantiated objects (only with ``n_envs=1``, in-process).
         output_dir: the run directory (checkpoints, logs, the final ``policy.zip``).
-        total_timesteps: environment steps to train for, over all workers.
+        total_timesteps: PPO environment steps to train for, over all workers (0 = behaviour
+            cloning only).
         n_envs: parallel environments; ``vec_env`` "subproc" runs each in its own process
             (``start_method`` forkserver/spawn/fork), "dummy" runs them in this process.
         obs_width, obs_height: size of the downsampled depth / goal-mask images.
@@ -401,7 +402,7 @@ class TrainRLRunner:
         env = {k: params.pop(k) for k in [f.name for f in fields(EnvParams)] if k in params}
         self.env_params = build_params(EnvParams, env, "runner")
         self.ppo = build_params(PPOParams, params, "runner")
-        check_int("runner.total_timesteps", total_timesteps, 1)
+        check_int("runner.total_timesteps", total_timesteps, 0)
         check_int("runner.n_envs", n_envs, 1)
         check_choice("runner.vec_env", vec_env, ("subproc", "dummy"))
         check_choice("runner.start_method", start_method, ("forkserver", "spawn", "fork"))

@@ -240,3 +240,10 @@ def test_resume_from_a_committed_policy_continues_its_training(bc_ppo, demos_dir
     assert sum(r["phase"] == "bc" for r in rows) == 1  # the shipped log came along
     with pytest.raises(CheckpointError, match="runner.resume_from.*not found"):
         _train(tmp_path / "x", demos_dir, resume_from=str(tmp_path / "nope.zip"))
+
+
+def test_cloning_only_with_zero_ppo_timesteps(demos_dir, tmp_path):
+    summary = _train(tmp_path, demos_dir, total_timesteps=0, eval_episodes=0).run()
+    rows = [json.loads(x) for x in (tmp_path / "train_log.jsonl").read_text().splitlines()]
+    assert summary["timesteps"] == 0 and {r["phase"] for r in rows} == {"bc_epoch", "bc"}
+    assert (tmp_path / "policy.zip").is_file() and (tmp_path / "checkpoints" / "bc.zip").is_file()
