@@ -353,7 +353,8 @@ class TrainRLRunner:
         resume: continue from the newest checkpoint in ``output_dir`` (False refuses a directory
             that already holds checkpoints, so no run overwrites another).
         checkpoint_every: timesteps between checkpoints; ``keep_checkpoints`` newest are kept.
-        max_wall_s: stop early (and save) once training has run this long; None = no limit.
+        max_wall_s: stop PPO early (and save) once this command has run this long, cloning and
+            evaluations included; None = no limit.
         logger: experiment logger node (or None); receives ``train/*`` metrics per rollout.
         progress: tqdm progress bar.
         seed: seeds PPO, the environments' episode order and the detector noise.

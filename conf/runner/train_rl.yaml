@@ -55,7 +55,7 @@ resume: true          # continue from the newest checkpoint in the run dir
 resume_from: null     # an empty run dir starts from this policy zip (+ its train_log.jsonl), e.g. polo/assets/rl/policy.zip
 checkpoint_every: 10000
 keep_checkpoints: 3
-max_wall_s: null      # stop early (and save) after this many seconds of training
+max_wall_s: null      # stop PPO early (and save) after this many seconds of the command (cloning included)
 progress: true
 seed: ${seed}
 device: cpu
