@@ -554,9 +554,10 @@ class TrainRLRunner:
         import shutil
         import zipfile
 
+        from polo.rl.policy import zip_data
+
         try:
-            with zipfile.ZipFile(path) as z:
-                steps = int(json.loads(z.read("data"))["num_timesteps"])
+            steps = int(zip_data(path)["num_timesteps"])
         except (OSError, KeyError, ValueError, zipfile.BadZipFile) as exc:
             from polo.errors import CheckpointError
 

@@ -148,6 +148,15 @@ def _episode_logits(policy, img, state, seq_len: int, train: bool, step_fn=None)
         h, c = h.detach(), c.detach()
 
 
+def _step_losses(logits, action, weights):
+    """Weighted cross-entropy of every step: [B, L] from logits [B, L, A] and actions [B, L]."""
+    import torch
+
+    return torch.nn.functional.cross_entropy(logits.reshape(-1, logits.shape[-1]),
+                                             action.reshape(-1), weight=weights,
+                                             reduction="none").reshape(action.shape)
+
+
 def evaluate(policy, episodes: Sequence[dict], params: BCParams) -> dict:
     """Masked loss, accuracy and STOP recall / false-STOP rate of the argmax over ``episodes``."""
     import torch
@@ -161,9 +170,7 @@ def evaluate(policy, episodes: Sequence[dict], params: BCParams) -> dict:
         for t0, t1, logits in _episode_logits(policy, img, state, params.seq_len, train=False):
             a = torch.from_numpy(action[:, t0:t1])
             m = torch.from_numpy(mask[:, t0:t1])
-            ce = torch.nn.functional.cross_entropy(logits.reshape(-1, logits.shape[-1]),
-                                                   a.reshape(-1), weight=weights,
-                                                   reduction="none").reshape(a.shape)
+            ce = _step_losses(logits, a, weights)
             pred = logits.argmax(-1)
             is_stop = (a == int(Action.STOP)).float() * m
             tot["loss"] += float((ce * m).sum())
@@ -244,9 +251,7 @@ def behaviour_clone(
                 m = torch.from_numpy(mask[:, t0:t1])
                 if float(m.sum()) == 0:
                     continue
-                ce = torch.nn.functional.cross_entropy(
-                    logits.reshape(-1, logits.shape[-1]), a.reshape(-1), weight=weights,
-                    reduction="none").reshape(a.shape)
+                ce = _step_losses(logits, a, weights)
                 loss = (ce * m).sum() / m.sum()
                 opt.zero_grad()
                 loss.backward()

@@ -83,12 +83,17 @@ def algorithm_class(algo: str):
     raise ValueError(f"unknown RL algorithm {algo!r}; expected one of {ALGORITHMS}")
 
 
-def policy_algorithm(path: str | Path) -> str:
-    """Which algorithm wrote the SB3 zip at ``path`` (from its saved policy class's module)."""
+def zip_data(path: str | Path) -> dict:
+    """The ``data`` record SB3 saves in a model zip (class names, timesteps, attributes)."""
     import json
 
     with zipfile.ZipFile(path) as z:
-        data = json.loads(z.read("data"))
+        return json.loads(z.read("data"))
+
+
+def policy_algorithm(path: str | Path) -> str:
+    """Which algorithm wrote the SB3 zip at ``path`` (from its saved policy class's module)."""
+    data = zip_data(path)
     module = str(data.get("policy_class", {}).get("__module__", ""))
     return "recurrent_ppo" if module.startswith("sb3_contrib") else "ppo"
 
