@@ -29,13 +29,14 @@ from __future__ import annotations
 import json
 import logging
 import time
+import zlib
 from pathlib import Path
 
 import numpy as np
 from tqdm.auto import tqdm
 
 from polo.episode import run_episode
-from polo.errors import ConfigError, check_int, check_range
+from polo.errors import ConfigError, check_choice, check_int, check_range
 from polo.provenance import code_version
 from polo.rl.demos import read_demo, write_demo
 from polo.rl.obs import ObsSpec, build_observation
@@ -54,10 +55,12 @@ class DemoRecorder:
     ``labels``: an object whose ``last_label`` is the action to record for the step just taken
     (a :class:`DaggerDriver`: the expert's choice where the learner drove); None records the
     executed action. The observation's previous action is always the executed one.
+    ``step_offset`` is added to the step count the observation's step fraction is built from.
     """
 
-    def __init__(self, spec: ObsSpec, labels=None):
+    def __init__(self, spec: ObsSpec, labels=None, step_offset: int = 0):
         self.spec = spec
+        self.step_offset = int(step_offset)
         self.labels = labels
         self.images: list[np.ndarray] = []
         self.states: list[np.ndarray] = []
@@ -74,7 +77,7 @@ class DemoRecorder:
         if self._start is None:
             self._start = percept.obs.pose  # the episode start: the env's GPS origin
         o = build_observation(self.spec, percept.obs, percept.detection, start=self._start,
-                              step=step, goal_category=self._goal,
+                              step=step + self.step_offset, goal_category=self._goal,
                               prev_action=self._executed[-1] if self._executed else None)
         self.images.append(o["image"])
         self.states.append(o["state"])
@@ -142,6 +145,14 @@ class DemosRunner:
             while each expert labels (DAgger, :class:`DaggerDriver`): files go to
             ``demos/<expert>_dagger/`` and hold the expert's action at the learner's states.
         driver_mix: with a driver, the probability that a step executes the expert's action.
+        start: "episode" = each train episode as the split defines it; "near_goal" = the same
+            episodes restarted at a geodesic in ``near_goal_distance`` of the success region
+            (:meth:`polo.sim.episodes.EpisodeDataset.near_goal_episode`; files go to
+            ``demos/<expert>_near/``): the approach and STOP a whole search holds only at its end.
+        near_goal_distance: [min, max] m, with ``start=near_goal``.
+        step_offset_max: the step count the recorded observation starts from is drawn per
+            episode in ``[0, step_offset_max]`` (the step-fraction feature then matches a search
+            already under way; near-goal episodes start where whole ones end); 0 = from 0.
         progress: tqdm progress bar.
         seed: salt of the per-episode seeds (as ``runner=eval``).
         config: the resolved config (set by ``run.py``; not stored in the files).
@@ -167,6 +178,9 @@ class DemosRunner:
         obs_prev_action: bool,
         driver: str | None,
         driver_mix: float,
+        start: str,
+        near_goal_distance: list[float],
+        step_offset_max: int,
         progress: bool,
         seed: int,
         config: dict | None = None,
@@ -216,6 +230,17 @@ class DemosRunner:
             if self.learner.spec != self.spec:
                 raise ConfigError("runner.driver", f"{driver} observes {self.learner.spec}; the "
                                   f"demonstrations record {self.spec}")
+        check_choice("runner.start", start, ("episode", "near_goal"))
+        self.start = str(start)
+        try:
+            lo, hi = (float(v) for v in near_goal_distance)
+        except (TypeError, ValueError):
+            raise ConfigError("runner.near_goal_distance", f"{near_goal_distance!r} is not a "
+                              "[min, max] pair of metres") from None
+        check_range("runner.near_goal_distance[0]", lo, 0.0)
+        check_range("runner.near_goal_distance[1]", hi, lo, lo_open=True)
+        self.near_goal_distance = (lo, hi)
+        self.step_offset_max = check_int("runner.step_offset_max", step_offset_max, 0)
         self.output_dir = Path(output_dir)
         self.checked_distance = float(checked_distance)
         self.progress = bool(progress)
@@ -227,8 +252,10 @@ class DemosRunner:
         return self.output_dir / "demos"
 
     def key(self, expert: str) -> str:
-        """The file group of ``expert``: its name, or ``<name>_dagger`` with a driver."""
-        return expert if self.learner is None else f"{expert}_dagger"
+        """The file group of ``expert``: its name, ``_dagger`` appended with a driver and
+        ``_near`` with near-goal starts."""
+        return (expert + ("" if self.learner is None else "_dagger")
+                + ("_near" if self.start == "near_goal" else ""))
 
     def path(self, expert: str, episode_id: str) -> Path:
         return self.demo_dir / self.key(expert) / f"{_fname(episode_id)}.npz"
@@ -239,7 +266,12 @@ class DemosRunner:
         agent = self.agents[expert]
         if self.learner is not None:
             agent = DaggerDriver(agent, self.learner, self.driver_mix)
-        rec = DemoRecorder(self.spec, labels=agent if self.learner is not None else None)
+        offset = 0
+        if self.step_offset_max:
+            rng = np.random.default_rng([zlib.crc32(episode.episode_id.encode()), 0x5073])
+            offset = int(rng.integers(self.step_offset_max + 1))
+        rec = DemoRecorder(self.spec, labels=agent if self.learner is not None else None,
+                           step_offset=offset)
         result = run_episode(sim=self.sim, detector=self.detector, mapper=self.mapper,
                              agent=agent, episode=episode,
                              checked_distance=self.checked_distance, recorder=rec,
@@ -259,6 +291,12 @@ class DemosRunner:
 
     def run(self) -> dict:
         eps = self.sim.episodes("train", self.episodes)
+        if self.start == "near_goal":
+            near = [self.sim.near_goal_episode(e, *self.near_goal_distance) for e in eps]
+            if any(e is None for e in near):
+                log.info("demos: %d of %d episodes have no start in runner.near_goal_distance; "
+                         "skipped", sum(e is None for e in near), len(near))
+            eps = [e for e in near if e is not None]
         mine = [e for i, e in enumerate(eps) if i % self.num_shards == self.shard]
         jobs = [(x, e) for x in self.agents for e in mine]
         todo = [(x, e) for x, e in jobs if not self.path(x, e.episode_id).exists()]

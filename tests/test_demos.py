@@ -203,3 +203,46 @@ def test_dagger_driver_labels_the_learners_states_with_the_experts_actions(first
     assert "fbe_dagger" in summary["experts"]
     with pytest.raises(ConfigError, match="runner.driver_mix"):
         demos_runner(tmp_path / "bad", driver=DEFAULT_POLICY, driver_mix=1.5)
+
+
+def test_near_goal_starts_and_step_offset(first_run, tmp_path):
+    """``runner.start=near_goal`` restarts each train episode within ``near_goal_distance`` of
+    geodesic from its success region (same house and goal, deterministic, files under
+    ``<expert>_near``); ``step_offset_max`` shifts the recorded step fraction by a per-episode
+    draw and leaves everything else (the expert's actions, depth) as without it."""
+    from polo.rl.demos import read_demo
+
+    runner, _, _ = first_run
+    sim = runner.sim
+    for ep in sim.episodes("train", 3):
+        near = sim.near_goal_episode(ep, 1.0, 2.5)
+        assert near is not None and near == sim.near_goal_episode(ep, 1.0, 2.5)
+        assert near.episode_id == ep.episode_id + "_near"
+        assert (near.house_seed, near.goal_category, near.goal_instance_ids) == (
+            ep.house_seed, ep.goal_category, ep.goal_instance_ids)
+        assert 1.0 <= near.shortest_path <= 2.5 < ep.shortest_path
+        truth = sim.dataset.episode_truth(near)
+        iy, ix = truth.grid.world_to_cell(near.start.x, near.start.y)
+        assert truth.geodesic[iy, ix] == pytest.approx(near.shortest_path)
+        assert sim.start_cells(ep.house_seed)[iy, ix]
+    assert sim.near_goal_episode(ep, 50.0, 60.0) is None
+
+    plain = demos_runner(tmp_path / "a", experts=["fbe"], episodes=1, start="near_goal",
+                         near_goal_distance=[1.0, 2.5])
+    plain.run()
+    shifted = demos_runner(tmp_path / "b", experts=["fbe"], episodes=1, start="near_goal",
+                           near_goal_distance=[1.0, 2.5], step_offset_max=400)
+    shifted.run()
+    eid = sim.episodes("train", 1)[0].episode_id + "_near"
+    assert plain.path("fbe", eid).parent.name == "fbe_near"
+    a, b = read_demo(plain.path("fbe", eid)), read_demo(shifted.path("fbe", eid))
+    np.testing.assert_array_equal(a["action"], b["action"])
+    np.testing.assert_array_equal(a["image"][:, 0], b["image"][:, 0])
+    frac = b["state"][:, 4] - a["state"][:, 4]  # step fraction (polo.rl.obs.STATE_FEATURES)
+    assert frac[0] > 0 and np.allclose(frac, frac[0], atol=1e-6)
+    for kw, key in (({"start": "nearby"}, "runner.start"),
+                    ({"near_goal_distance": [3.0, 1.0]}, r"runner.near_goal_distance\[1\]"),
+                    ({"near_goal_distance": 2.0}, "runner.near_goal_distance"),
+                    ({"step_offset_max": -1}, "runner.step_offset_max")):
+        with pytest.raises(ConfigError, match=key):
+            demos_runner(tmp_path / "bad", **kw)

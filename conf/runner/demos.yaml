@@ -25,5 +25,8 @@ obs_max_steps: ${train_rl.max_steps}    # the step fraction is relative to the t
 obs_prev_action: ${train_rl.obs_prev_action}
 driver: null               # a runner=train_rl policy zip: it drives, the experts label (DAgger)
 driver_mix: 0.0            # with a driver: probability that a step executes the expert's action
+start: episode             # episode | near_goal: the same episodes restarted near their goal
+near_goal_distance: [1.0, 4.0]   # m of geodesic to the success region, with start=near_goal
+step_offset_max: 0         # recorded step count starts at a per-episode draw in [0, this]
 progress: true
 seed: ${seed}

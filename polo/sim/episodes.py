@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import math
+import zlib
 
 import numpy as np
 
@@ -130,6 +131,39 @@ class EpisodeDataset:
                 f"(goal categories {list(self.goal_categories)}); try another seed"
             )
         return out
+
+    def near_goal_episode(
+        self, episode: EpisodeSpec, min_distance: float, max_distance: float
+    ) -> EpisodeSpec | None:
+        """``episode`` restarted close to its goal: same house, goal and receptacle, a start cell
+        (among :meth:`start_cells`) at a geodesic in ``[min_distance, max_distance]`` m of the
+        success region and a heading, drawn from the episode id (deterministic); the id gains
+        ``_near``. None when no start cell is in range. For demonstrations of the last part of a
+        search (approaching a seen object, then STOP), which whole episodes hold few of."""
+        check_range("near_goal.min_distance", min_distance, 0.0)
+        check_range("near_goal.max_distance", max_distance, min_distance, lo_open=True)
+        st = self.houses.load(episode.house_seed)
+        truth = self.episode_truth(episode)
+        g = truth.geodesic
+        ok = (st.navigable & np.isfinite(g) & (g >= min_distance) & (g <= max_distance)
+              & self.start_cells(episode.house_seed))
+        cells = np.flatnonzero(ok)
+        if len(cells) == 0:
+            return None
+        rng = np.random.default_rng([zlib.crc32(episode.episode_id.encode()), 0x4E47])
+        c = int(cells[rng.integers(len(cells))])
+        iy, ix = divmod(c, st.grid.nx)
+        x, y = st.grid.cell_to_world(iy, ix)
+        return EpisodeSpec(
+            episode_id=f"{episode.episode_id}_near",
+            split=episode.split,
+            house_seed=episode.house_seed,
+            goal_category=episode.goal_category,
+            receptacle_category=episode.receptacle_category,
+            start=Pose(float(x), float(y), float(rng.uniform(-math.pi, math.pi))),
+            goal_instance_ids=episode.goal_instance_ids,
+            shortest_path=float(g[iy, ix]),
+        )
 
     def goal_pairs(self, house: House) -> list[tuple[str, str]]:
         """(goal category, receptacle category) pairs present in a house, sorted."""

@@ -170,6 +170,12 @@ class MujocoHouseSim:
         """(goal category, receptacle category) pairs present in a house, sorted."""
         return self.dataset.goal_pairs(house)
 
+    def near_goal_episode(
+        self, episode: EpisodeSpec, min_distance: float, max_distance: float
+    ) -> EpisodeSpec | None:
+        """``episode`` restarted near its goal (:meth:`EpisodeDataset.near_goal_episode`)."""
+        return self.dataset.near_goal_episode(episode, min_distance, max_distance)
+
     def start_cells(self, house_seed: int) -> np.ndarray:
         """Cells an episode may start from (:meth:`EpisodeDataset.start_cells`)."""
         return self.dataset.start_cells(house_seed)
