@@ -52,7 +52,7 @@ CHECKPOINT_RE = re.compile(r"^ppo_(\d+)\.zip$")
 BC_CHECKPOINT = "bc.zip"
 # keys of runner.bc: the BCParams fields plus the demonstrations directory
 BC_KEYS = ("demos_dir", "epochs", "learning_rate", "batch_episodes", "seq_len", "stop_weight",
-           "val_fraction", "failed", "max_grad_norm")
+           "val_fraction", "failed", "failed_weight", "max_grad_norm")
 
 
 @dataclass(frozen=True)

@@ -105,6 +105,12 @@ def test_failed_demonstrations_are_skipped_or_cloned_without_their_stop():
     assert [d["episode_id"] for d in both] == ["e000", "e001"]
     assert both[0]["weight_mask"].all()
     assert both[1]["weight_mask"][-1] == 0 and both[1]["weight_mask"][:-1].all()
+    light = select_episodes([good, bad], "no_stop", failed_weight=0.25)
+    np.testing.assert_array_equal(light[0]["weight_mask"], both[0]["weight_mask"])
+    np.testing.assert_array_equal(light[1]["weight_mask"], 0.25 * both[1]["weight_mask"])
+    with pytest.raises(ConfigError, match="runner.bc.failed_weight"):
+        BCParams(epochs=1, learning_rate=1e-3, batch_episodes=1, seq_len=8, stop_weight=1.0,
+                 val_fraction=0.0, failed="no_stop", max_grad_norm=1.0, failed_weight=0.0)
 
 
 def test_split_is_stable_and_keeps_training_episodes():

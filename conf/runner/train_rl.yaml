@@ -33,6 +33,7 @@ bc:                   # behaviour cloning before PPO (polo/rl/bc.py)
   stop_weight: 1.0    # cross-entropy weight of STOP (1 = calibrated: the policy samples its STOP)
   val_fraction: 0.1   # episodes held out to pick the best epoch
   failed: no_stop     # skip | no_stop: clone failed demonstrations too, minus their wrong STOP
+  failed_weight: 1.0  # loss weight of a failed demonstration's steps (successful ones weigh 1)
   max_grad_norm: 1.0
 stop_threshold: null  # the policy's STOP rule, saved with it: STOP when P(STOP) >= this; null = sampled
 critic_warmup_steps: 8192  # first PPO timesteps train the critic only (actor frozen)

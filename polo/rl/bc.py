@@ -45,6 +45,9 @@ class BCParams:
             best epoch by validation loss.
         failed: "skip" the unsuccessful demonstrations, or clone them "no_stop" (all steps but a
             final STOP).
+        failed_weight: with ``failed="no_stop"``, the loss weight of a step of an unsuccessful
+            demonstration (a successful one's weigh 1): most expert steps are in failed
+            searches, and the approach + STOP that ends a success is what the policy lacks.
         max_grad_norm: gradient clipping.
     """
 
@@ -56,6 +59,7 @@ class BCParams:
     val_fraction: float
     failed: str
     max_grad_norm: float
+    failed_weight: float = 1.0
 
     def __post_init__(self) -> None:
         k = "runner.bc."
@@ -66,18 +70,22 @@ class BCParams:
         check_range(k + "val_fraction", self.val_fraction, 0, 0.9)
         check_choice(k + "failed", self.failed, ("skip", "no_stop"))
         check_range(k + "max_grad_norm", self.max_grad_norm, 0, lo_open=True)
-        for name in ("learning_rate", "stop_weight", "val_fraction", "max_grad_norm"):
+        check_range(k + "failed_weight", self.failed_weight, 0, 1, lo_open=True)
+        for name in ("learning_rate", "stop_weight", "val_fraction", "max_grad_norm",
+                     "failed_weight"):
             object.__setattr__(self, name, float(getattr(self, name)))
 
 
-def select_episodes(demos: Sequence[dict], failed: str) -> list[dict]:
-    """The demonstrations to clone, each with a ``weight_mask`` [T] (1 = step in the loss)."""
+def select_episodes(demos: Sequence[dict], failed: str, failed_weight: float = 1.0) -> list[dict]:
+    """The demonstrations to clone, each with a ``weight_mask`` [T] (the loss weight of each
+    step: 1, ``failed_weight`` in an unsuccessful demonstration, 0 = not in the loss)."""
     out = []
     for d in demos:
         mask = np.ones(int(d["steps"]), dtype=np.float32)
         if not d["success"]:
             if failed == "skip":
                 continue
+            mask *= np.float32(failed_weight)
             if len(mask) and int(d["action"][-1]) == int(Action.STOP):
                 mask[-1] = 0.0
         if mask.sum() > 0:
@@ -220,7 +228,7 @@ def behaviour_clone(
     import torch
     from tqdm.auto import tqdm
 
-    episodes = select_episodes(demos, params.failed)
+    episodes = select_episodes(demos, params.failed, params.failed_weight)
     if not episodes:
         raise ConfigError("runner.bc.demos_dir", "holds no demonstrations to clone (no successful "
                           "episodes; set runner.bc.failed=no_stop to use the others)")
