@@ -13,6 +13,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import zlib
 
@@ -151,19 +152,9 @@ class EpisodeDataset:
         if len(cells) == 0:
             return None
         rng = np.random.default_rng([zlib.crc32(episode.episode_id.encode()), 0x4E47])
-        c = int(cells[rng.integers(len(cells))])
-        iy, ix = divmod(c, st.grid.nx)
-        x, y = st.grid.cell_to_world(iy, ix)
-        return EpisodeSpec(
-            episode_id=f"{episode.episode_id}_near",
-            split=episode.split,
-            house_seed=episode.house_seed,
-            goal_category=episode.goal_category,
-            receptacle_category=episode.receptacle_category,
-            start=Pose(float(x), float(y), float(rng.uniform(-math.pi, math.pi))),
-            goal_instance_ids=episode.goal_instance_ids,
-            shortest_path=float(g[iy, ix]),
-        )
+        start, iy, ix = _start_pose(st, int(cells[rng.integers(len(cells))]), rng)
+        return dataclasses.replace(episode, episode_id=f"{episode.episode_id}_near", start=start,
+                                   shortest_path=float(g[iy, ix]))
 
     def goal_pairs(self, house: House) -> list[tuple[str, str]]:
         """(goal category, receptacle category) pairs present in a house, sorted."""
@@ -248,9 +239,7 @@ class EpisodeDataset:
                 if len(cells) == 0:
                     continue
                 c = int(cells[rng.integers(len(cells))])
-            iy, ix = divmod(c, st.grid.nx)
-            x, y = st.grid.cell_to_world(iy, ix)
-            yaw = float(rng.uniform(-math.pi, math.pi))
+            start, iy, ix = _start_pose(st, c, rng)
             if used is not None:
                 used.add((goal, recp))
             return EpisodeSpec(
@@ -259,7 +248,7 @@ class EpisodeDataset:
                 house_seed=int(house_seed),
                 goal_category=goal,
                 receptacle_category=recp,
-                start=Pose(float(x), float(y), yaw),
+                start=start,
                 goal_instance_ids=truth.goal_instance_ids,
                 shortest_path=float(truth.geodesic[iy, ix]),
             )
@@ -298,3 +287,10 @@ class EpisodeDataset:
             self.camera,
             self.success_distance,
         )
+
+
+def _start_pose(st: HouseState, cell: int, rng: np.random.Generator) -> tuple[Pose, int, int]:
+    """The start pose at flat grid ``cell`` with a heading drawn from ``rng``; and its (iy, ix)."""
+    iy, ix = divmod(int(cell), st.grid.nx)
+    x, y = st.grid.cell_to_world(iy, ix)
+    return Pose(float(x), float(y), float(rng.uniform(-math.pi, math.pi))), iy, ix
