@@ -12,6 +12,13 @@ and the expert's action. One compressed file per (expert, episode),
 :func:`polo.rl.demos.load_demos`), and ``summary.json`` (per expert: episodes, successful
 episodes, steps, bytes on disk; wall seconds and steps of the episodes this command ran).
 
+``runner.replay_from=<a demos dir>`` re-renders recorded demonstrations in this runner's
+observation (for example with ``runner.obs_receptacle=true``) without running the experts again:
+each file's executed actions are replayed through the same episode (same start, same
+per-episode detector seed, so the same sensing), the recorded labels are kept, and the replay
+is checked against the file (the channels and state features both observations share must agree,
+and the outcome too) before its new file is written under the same ``<expert>/<name>.npz``.
+
 Resumable (files already there are skipped) and deterministic (the same command writes
 byte-identical files). ``shard``/``num_shards`` split the episodes over jobs writing into the
 same ``output_dir``.
@@ -36,9 +43,9 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from polo.episode import run_episode
-from polo.errors import ConfigError, check_choice, check_int, check_range
+from polo.errors import ConfigError, DataFileError, check_choice, check_int, check_range
 from polo.provenance import code_version
-from polo.rl.demos import read_demo, write_demo
+from polo.rl.demos import quantize, read_demo, write_demo
 from polo.rl.obs import ObsSpec, build_observation
 from polo.scoring.polo import check_delta_above_prior
 
@@ -86,6 +93,55 @@ class DemoRecorder:
 
     def end_episode(self, result: dict) -> None:
         return None
+
+
+class ReplayAgent:
+    """Executes the recorded actions of one demonstration (no map, no planning) and reports the
+    recorded label of each step as :attr:`last_label` (for :class:`DemoRecorder`)."""
+
+    uses_maps = False
+    needs_truth = False
+    name = "replay"
+
+    def __init__(self, executed: np.ndarray, labels: np.ndarray):
+        self.executed, self.labels = np.asarray(executed), np.asarray(labels)
+        self._t = 0
+        self.last_label: int | None = None
+
+    def reset(self, task, camera) -> None:
+        self._t, self.last_label = 0, None
+
+    def act(self, percept):
+        from polo.types import Action
+
+        if self._t >= len(self.executed):
+            raise RuntimeError("replay ran past the recorded actions")
+        a = int(self.executed[self._t])
+        self.last_label = int(self.labels[self._t])
+        self._t += 1
+        return Action(a)
+
+
+def executed_actions(demo: dict, max_steps: int | None) -> np.ndarray:
+    """The actions a demonstration's robot executed. Expert-driven files store them; DAgger
+    files store the expert's labels, and the executed action of step t is the previous-action
+    one-hot of step t + 1 (the last step executed STOP when the episode ended before
+    ``max_steps``, else its label; no observation follows it)."""
+    from polo.rl.obs import N_ACTIONS
+    from polo.types import Action
+
+    labels = np.asarray(demo["action"], dtype=np.int64)
+    if not str(demo["expert"]).split("_near")[0].endswith("_dagger"):
+        return labels
+    if not demo["obs_spec"].get("prev_action", False):
+        raise ConfigError("runner.replay_from", f"{demo['expert']}/{demo['episode_id']}: a DAgger "
+                          "file without the previous-action feature cannot be replayed")
+    prev = np.asarray(demo["state"])[:, -N_ACTIONS:]
+    out = labels.copy()
+    out[:-1] = prev[1:].argmax(axis=1)
+    ended_early = max_steps is None or len(labels) < max_steps
+    out[-1] = int(Action.STOP) if ended_early else labels[-1]
+    return out
 
 
 class DaggerDriver:
@@ -141,6 +197,13 @@ class DemosRunner:
         obs_width, obs_height, obs_max_steps, obs_prev_action: the RL observation
             (``runner=train_rl``'s ``obs_width``, ``obs_height``, training horizon ``max_steps``
             and ``obs_prev_action``).
+        obs_receptacle: the image's third channel, the detector's receptacle score
+            (``runner=train_rl``'s ``obs_receptacle``).
+        replay_from: None = run the experts; else a ``demos/`` directory whose files are
+            re-rendered in this runner's observation (module docstring); ``episodes`` must
+            cover their train episodes, ``near_goal_distance`` be the one they were recorded
+            with; ``experts``, ``driver``, ``start`` and ``step_offset_max`` are not used (the
+            step offset is read back from each file).
         driver: None = the experts drive; else a policy zip of ``runner=train_rl`` that drives
             while each expert labels (DAgger, :class:`DaggerDriver`): files go to
             ``demos/<expert>_dagger/`` and hold the expert's action at the learner's states.
@@ -183,6 +246,8 @@ class DemosRunner:
         step_offset_max: int,
         progress: bool,
         seed: int,
+        obs_receptacle: bool = False,
+        replay_from: str | None = None,
         config: dict | None = None,
     ):
         agents = dict(agents or {})
@@ -216,7 +281,12 @@ class DemosRunner:
                             height=check_int("runner.obs_height", obs_height, 1),
                             max_depth=float(sim.camera.max_depth),
                             max_steps=check_int("runner.obs_max_steps", obs_max_steps, 1),
-                            prev_action=bool(obs_prev_action))
+                            prev_action=bool(obs_prev_action),
+                            receptacle=bool(obs_receptacle))
+        self.replay_from = None if replay_from in (None, "") else Path(replay_from)
+        if self.replay_from is not None and not self.replay_from.is_dir():
+            raise ConfigError("runner.replay_from", f"{self.replay_from} is not a directory of "
+                              "demonstrations (<run dir>/demos of runner=demos)")
         self.sim, self.detector, self.mapper = sim, detector, mapper
         self.agents = {k: agents[k] for k in experts}
         check_range("runner.driver_mix", driver_mix, 0, 1)
@@ -284,12 +354,125 @@ class DemosRunner:
                    code_version=code_version(), obs_spec=json.dumps(self.spec.to_dict()))
         return result
 
+    def replay(self, src: Path, episode) -> dict:
+        """Re-render the demonstration file ``src`` (of ``episode``) in this runner's
+        observation, check it against the file, write it under the same group and name; return
+        the replayed episode's result."""
+        demo = read_demo(src)
+        old = ObsSpec.from_dict(demo["obs_spec"])
+        limit = int(demo["steps"])
+        executed = executed_actions(demo, self._recorded_max_steps(src, demo))
+        offset = int(round(float(demo["state"][0, 4]) * old.max_steps))
+        rec = DemoRecorder(self.spec, labels=None, step_offset=offset)
+        agent = ReplayAgent(executed, demo["action"])
+        rec.labels = agent
+        result = run_episode(sim=self.sim, detector=self.detector, mapper=None, agent=agent,
+                             episode=episode, checked_distance=self.checked_distance,
+                             recorder=rec, max_steps=limit, seed=self.seed)
+        image, state = np.stack(rec.images), np.stack(rec.states)
+        where = f"{src}: replay differs from the recording"
+        if len(image) != limit:
+            raise DataFileError(f"{where} (ran {len(image)} of {limit} steps)")
+        n_ch = min(old.channels, self.spec.channels)
+        n_state = min(old.state_size, self.spec.state_size)
+        if (old.width, old.height) == (self.spec.width, self.spec.height):
+            bad = np.abs(quantize(image[:, :n_ch]).astype(np.int16)
+                         - quantize(demo["image"][:, :n_ch]).astype(np.int16)).max()
+            if bad > 1:
+                raise DataFileError(f"{where} (image off by {bad} / 255)")
+        err = float(np.abs(state[:, :n_state] - demo["state"][:, :n_state]).max())
+        if err > 1e-4 or bool(result["success"]) != bool(demo["success"]):
+            raise DataFileError(f"{where} (state off by {err:.2g}, success "
+                                f"{result['success']} vs {demo['success']}); was it recorded "
+                                "with another runner.near_goal_distance or code version?")
+        dst = self.demo_dir / src.parent.name / src.name
+        write_demo(dst, image=image, state=state, action=np.asarray(demo["action"]),
+                   episode_id=demo["episode_id"], expert=demo["expert"],
+                   goal_category=demo["goal_category"], success=bool(demo["success"]),
+                   spl=float(demo["spl"]), steps=limit, code_version=code_version(),
+                   obs_spec=json.dumps(self.spec.to_dict()))
+        return result
+
+    @staticmethod
+    def _recorded_max_steps(src: Path, demo: dict) -> int | None:
+        """The rollout limit of a file's run, read from the summaries of the run dir that
+        holds it; None when unknown (a DAgger episode then counts as ended by STOP)."""
+        summaries = sorted(src.parent.resolve().parent.parent.glob("summary*.json"))
+        for p in summaries:
+            try:
+                s = json.loads(p.read_text())
+            except (OSError, ValueError):
+                continue
+            if demo["expert"] in s.get("experts", {}):
+                return int(s["max_steps"])
+        return None
+
+    def run_replay(self) -> dict:
+        from polo.rl.demos import demo_files
+
+        files = demo_files(self.replay_from)
+        if not files:
+            raise ConfigError("runner.replay_from", f"{self.replay_from}: no demonstration files")
+        base = self.sim.episodes("train", self.episodes)
+        by_id = {e.episode_id: e for e in base}
+        mine = [f for i, f in enumerate(files) if i % self.num_shards == self.shard]
+        todo = [f for f in mine if not (self.demo_dir / f.parent.name / f.name).exists()]
+        if len(todo) < len(mine):
+            log.info("demos: resuming replay, %d of %d files there", len(mine) - len(todo),
+                     len(mine))
+        new_steps, t0 = 0, time.perf_counter()
+        bar = tqdm(todo, desc="replay", unit="ep", disable=not self.progress, dynamic_ncols=True)
+        for f in bar:
+            eid = f.stem
+            near = eid.endswith("_near")
+            ep = by_id.get(eid[: -len("_near")] if near else eid)
+            if ep is None:
+                raise ConfigError("runner.episodes", f"{f}: episode {eid} is not among the first "
+                                  f"{self.episodes} train episodes; raise runner.episodes")
+            if near:
+                ep = self.sim.near_goal_episode(ep, *self.near_goal_distance)
+                if ep is None or ep.episode_id != eid:
+                    raise ConfigError("runner.near_goal_distance", f"{f}: no near-goal start in "
+                                      f"{list(self.near_goal_distance)} m; use the distance it "
+                                      "was recorded with")
+            r = self.replay(f, ep)
+            new_steps += int(r["steps"])
+            bar.set_postfix(group=f.parent.name, steps=r["steps"])
+        wall = time.perf_counter() - t0
+        groups = sorted({f.parent.name for f in mine})
+        summary = {"replay_from": str(self.replay_from), "obs_spec": self.spec.to_dict(),
+                   "new_episodes": len(todo), "new_steps": new_steps, "wall_s": round(wall, 1),
+                   "s_per_step": round(wall / new_steps, 4) if new_steps else None,
+                   "experts": {}}
+        for g in groups:
+            out = [self.demo_dir / g / f.name for f in mine if f.parent.name == g]
+            metas = [read_demo(p) for p in out]
+            steps = sum(m["steps"] for m in metas)
+            size = sum(p.stat().st_size for p in out)
+            summary["experts"][g] = {
+                "episodes": len(metas),
+                "successful_episodes": int(sum(bool(m["success"]) for m in metas)),
+                "steps": int(steps), "bytes": int(size),
+                "bytes_per_step": size / steps if steps else None}
+        self._write_summary(summary)
+        log.info("demos: replayed %d files (%d steps) in %.0f s", len(todo), new_steps, wall)
+        return summary
+
+    def _write_summary(self, summary: dict) -> None:
+        self.output_dir.mkdir(parents=True, exist_ok=True)
+        p = self._summary_path()
+        tmp = p.with_name(p.name + ".tmp")
+        tmp.write_text(json.dumps(summary, indent=1))
+        tmp.replace(p)
+
     def _summary_path(self) -> Path:
         name = ("summary.json" if self.num_shards == 1
                 else f"summary-{self.shard:03d}-of-{self.num_shards:03d}.json")
         return self.output_dir / name
 
     def run(self) -> dict:
+        if self.replay_from is not None:
+            return self.run_replay()
         eps = self.sim.episodes("train", self.episodes)
         if self.start == "near_goal":
             near = [self.sim.near_goal_episode(e, *self.near_goal_distance) for e in eps]
@@ -332,11 +515,7 @@ class DemosRunner:
                 "wall_s": round(wall[x], 2),
                 "s_per_step": round(wall[x] / n_new, 4) if n_new else None,
             }
-        self.output_dir.mkdir(parents=True, exist_ok=True)
-        p = self._summary_path()
-        tmp = p.with_name(p.name + ".tmp")
-        tmp.write_text(json.dumps(summary, indent=1))
-        tmp.replace(p)
+        self._write_summary(summary)
         for x, s in summary["experts"].items():
             log.info("demos %s: %d episodes (%d successful), %d steps, %d bytes", x,
                      s["episodes"], s["successful_episodes"], s["steps"], s["bytes"])

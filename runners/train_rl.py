@@ -333,6 +333,9 @@ class TrainRLRunner:
         obs_prev_action: the state ends with a one-hot of the previous action
             (:class:`polo.rl.obs.ObsSpec`); demonstrations recorded without it get it from their
             own actions (:func:`polo.rl.obs.with_prev_action`).
+        obs_receptacle: the image gains the detector's receptacle score as a third channel;
+            demonstrations recorded without it are re-rendered with ``runner=demos
+            runner.replay_from=<their demos dir> runner.obs_receptacle=true``.
         algo: "recurrent_ppo" (sb3-contrib RecurrentPPO, LSTM policy) or "ppo" (memory-less);
             lstm_hidden_size: the LSTMs' width.
         bc: behaviour-cloning node: ``demos_dir`` (a ``runner=demos`` ``demos/`` dir, relative
@@ -378,6 +381,7 @@ class TrainRLRunner:
         obs_width: int,
         obs_height: int,
         obs_prev_action: bool,
+        obs_receptacle: bool = False,
         algo: str,
         lstm_hidden_size: int,
         bc: Mapping | None,
@@ -453,7 +457,8 @@ class TrainRLRunner:
         self.vec_env, self.start_method = vec_env, start_method
         self.obs_spec = ObsSpec(width=int(obs_width), height=int(obs_height),
                                 max_depth=self._max_depth(), max_steps=self.env_params.max_steps,
-                                prev_action=bool(obs_prev_action))
+                                prev_action=bool(obs_prev_action),
+                                receptacle=bool(obs_receptacle))
         self.algo, self.lstm_hidden_size = algo, int(lstm_hidden_size)
         self.critic_warmup_steps = int(critic_warmup_steps)
         self.eval_split, self.eval_episodes = eval_split, int(eval_episodes)
@@ -620,7 +625,11 @@ class TrainRLRunner:
             if spec != self.obs_spec:
                 raise ConfigError("runner.bc.demos_dir", f"{self.demos_dir}: demonstration "
                                   f"{d['expert']}/{d['episode_id']} was recorded with "
-                                  f"{spec}, the policy observes {self.obs_spec}")
+                                  f"{spec}, the policy observes {self.obs_spec}"
+                                  + ("; re-render them with runner=demos runner.replay_from="
+                                     f"{self.demos_dir} runner.obs_receptacle=true"
+                                     if self.obs_spec.receptacle and not spec.receptacle
+                                     else ""))
         t = time.time()
         kept = [r for r in read_train_log(self.log_path)
                 if r.get("phase") not in ("bc", "bc_epoch")]

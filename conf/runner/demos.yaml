@@ -23,10 +23,12 @@ obs_width: ${train_rl.obs_width}        # the RL policy's observation, as runner
 obs_height: ${train_rl.obs_height}
 obs_max_steps: ${train_rl.max_steps}    # the step fraction is relative to the training horizon
 obs_prev_action: ${train_rl.obs_prev_action}
+obs_receptacle: ${train_rl.obs_receptacle}
 driver: null               # a runner=train_rl policy zip: it drives, the experts label (DAgger)
 driver_mix: 0.0            # with a driver: probability that a step executes the expert's action
 start: episode             # episode | near_goal: the same episodes restarted near their goal
 near_goal_distance: [1.0, 4.0]   # m of geodesic to the success region, with start=near_goal
 step_offset_max: 0         # recorded step count starts at a per-episode draw in [0, this]
+replay_from: null          # a demos/ dir: re-render its files in this observation (no experts run)
 progress: true
 seed: ${seed}

@@ -22,6 +22,7 @@ charge_remaining_slack: true  # a failed STOP pays the slack of the steps it ski
 obs_width: 24         # downsampled depth / goal-mask image
 obs_height: 32
 obs_prev_action: true # the state ends with a one-hot of the previous action (habitat's ObjectNav policies get it)
+obs_receptacle: true  # a third image channel: the detector's receptacle score (the paper's RL sees a receptacle mask)
 algo: recurrent_ppo   # recurrent_ppo (sb3-contrib, LSTM policy) | ppo (memory-less)
 lstm_hidden_size: 128
 bc:                   # behaviour cloning before PPO (polo/rl/bc.py)

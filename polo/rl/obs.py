@@ -2,9 +2,11 @@
 
 An observation is a dict of two arrays:
 
-* ``image`` float32 ``[2, H, W]`` in [0, 1]: channel 0 the depth image (planar metres / max depth,
-  no return -> 1), channel 1 the detector's goal score ``s_goal``; both downsampled from the camera
-  image by area binning (mean for depth, max for the goal score so a few-pixel detection of a
+* ``image`` float32 ``[C, H, W]`` in [0, 1]: channel 0 the depth image (planar metres / max depth,
+  no return -> 1), channel 1 the detector's goal score ``s_goal`` and, with
+  ``ObsSpec.receptacle``, channel 2 its receptacle score ``s_recp`` (the goal's receptacle
+  category, as the paper's RL policy sees a receptacle mask); all downsampled from the camera
+  image by area binning (mean for depth, max for the scores so a few-pixel detection of a
   small object survives the downsampling).
 * ``state`` float32 ``[7 + C]``: GPS + compass relative to the episode start, in the start frame
   (forward and left offsets / ``position_scale``, sin and cos of the heading change), the fraction
@@ -66,6 +68,7 @@ class ObsSpec:
         position_scale: metres per unit of the GPS features.
         goal_categories: categories of the goal one-hot, in order; others give all zeros.
         prev_action: append a one-hot of the previous action to the state.
+        receptacle: add the detector's receptacle score as a third image channel.
     """
 
     width: int = 24
@@ -75,6 +78,7 @@ class ObsSpec:
     position_scale: float = 10.0
     goal_categories: tuple[str, ...] = field(default=DEFAULT_GOAL_CATEGORIES)
     prev_action: bool = False
+    receptacle: bool = False
 
     def __post_init__(self) -> None:
         check_range("rl.obs.width", self.width, 1)
@@ -84,8 +88,14 @@ class ObsSpec:
         check_range("rl.obs.position_scale", self.position_scale, 0, lo_open=True)
         object.__setattr__(self, "goal_categories", tuple(self.goal_categories))
         object.__setattr__(self, "prev_action", bool(self.prev_action))
+        object.__setattr__(self, "receptacle", bool(self.receptacle))
         if len(set(self.goal_categories)) != len(self.goal_categories):
             raise ConfigError("rl.obs.goal_categories", "categories must be unique")
+
+    @property
+    def channels(self) -> int:
+        """Image channels: depth, goal score (and receptacle score)."""
+        return 3 if self.receptacle else 2
 
     @property
     def state_size(self) -> int:
@@ -110,7 +120,8 @@ def observation_space(spec: ObsSpec):
 
     return spaces.Dict(
         {
-            "image": spaces.Box(0.0, 1.0, (2, spec.height, spec.width), dtype=np.float32),
+            "image": spaces.Box(0.0, 1.0, (spec.channels, spec.height, spec.width),
+                                dtype=np.float32),
             "state": spaces.Box(
                 -POSITION_CLIP, POSITION_CLIP, (spec.state_size,), dtype=np.float32
             ),
@@ -169,8 +180,11 @@ def build_observation(
     depth = np.where(np.isfinite(depth), np.clip(depth, 0.0, spec.max_depth), spec.max_depth)
     depth = downsample(depth / spec.max_depth, spec.height, spec.width, reduce="mean")
     s_goal = np.clip(np.nan_to_num(np.asarray(detection.s_goal, dtype=np.float32)), 0.0, 1.0)
-    goal = downsample(s_goal, spec.height, spec.width, reduce="max")
-    image = np.clip(np.stack([depth, goal]), 0.0, 1.0).astype(np.float32)
+    channels = [depth, downsample(s_goal, spec.height, spec.width, reduce="max")]
+    if spec.receptacle:
+        s_recp = np.clip(np.nan_to_num(np.asarray(detection.s_recp, dtype=np.float32)), 0.0, 1.0)
+        channels.append(downsample(s_recp, spec.height, spec.width, reduce="max"))
+    image = np.clip(np.stack(channels), 0.0, 1.0).astype(np.float32)
 
     fwd, left, dyaw = relative_pose(start, obs.pose)
     one_hot = np.zeros(len(spec.goal_categories), dtype=np.float32)
