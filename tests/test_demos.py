@@ -246,3 +246,60 @@ def test_near_goal_starts_and_step_offset(first_run, tmp_path):
                     ({"step_offset_max": -1}, "runner.step_offset_max")):
         with pytest.raises(ConfigError, match=key):
             demos_runner(tmp_path / "bad", **kw)
+
+
+def test_replay_re_renders_recorded_demonstrations(first_run, tmp_path):
+    """``runner.replay_from`` replays each file's executed actions through its episode: the new
+    files hold the same actions and, in the channels and features both observations share, the
+    same observation (checked by the runner); the receptacle channel is the new one. A file
+    whose actions do not reproduce its recording is refused, naming it."""
+    from polo.rl.demos import demo_files, read_demo, write_demo
+
+    runner, out, _ = first_run
+    assert runner.spec.receptacle  # the default observation has the receptacle channel
+    two = demos_runner(tmp_path / "two", experts=["fbe"], episodes=1, obs_receptacle=False)
+    two.run()
+    src = two.demo_dir
+    rep = demos_runner(tmp_path / "rep", replay_from=str(src), episodes=1)
+    summary = rep.run()
+    assert summary["new_episodes"] == 1 and "fbe" in summary["experts"]
+    (f,) = demo_files(src)
+    a, b = read_demo(f), read_demo(rep.demo_dir / "fbe" / f.name)
+    c = read_demo(runner.demo_dir / "fbe" / f.name)  # recorded with the channel directly
+    assert a["image"].shape[1] == 2 and b["image"].shape[1] == 3
+    np.testing.assert_array_equal(b["action"], a["action"])
+    np.testing.assert_array_equal(b["image"], c["image"])
+    np.testing.assert_allclose(b["state"], c["state"], atol=1e-6)
+    assert rep.run()["new_episodes"] == 0  # resumable
+
+    bad = tmp_path / "bad" / "fbe"
+    bad.mkdir(parents=True)
+    turned = a["action"].copy()
+    turned[0] = int(Action.TURN_LEFT if turned[0] != Action.TURN_LEFT else Action.TURN_RIGHT)
+    write_demo(bad / f.name, image=a["image"], state=a["state"], action=turned,
+               **{k: a[k] for k in ("episode_id", "expert", "goal_category", "success", "spl",
+                                    "steps", "code_version")},
+               obs_spec=__import__("json").dumps(a["obs_spec"]))
+    with pytest.raises(DataFileError, match="replay differs"):
+        demos_runner(tmp_path / "rep2", replay_from=str(tmp_path / "bad"), episodes=1).run()
+    with pytest.raises(ConfigError, match="runner.replay_from"):
+        demos_runner(tmp_path / "rep3", replay_from=str(tmp_path / "nowhere"))
+    with pytest.raises(ConfigError, match="runner.episodes"):
+        demos_runner(tmp_path / "rep4", replay_from=str(out / "demos"), episodes=1).run()
+
+
+def test_executed_actions_of_dagger_files_come_from_the_previous_action():
+    from polo.rl.obs import N_ACTIONS
+    from runners.demos import executed_actions
+
+    executed = np.array([1, 2, 2, 0])
+    state = np.zeros((4, 21), np.float32)
+    state[1:, -N_ACTIONS:][np.arange(3), executed[:3]] = 1.0
+    demo = {"expert": "fbe_dagger", "action": np.array([2, 2, 1, 3]), "state": state,
+            "obs_spec": {"prev_action": True}, "episode_id": "e"}
+    np.testing.assert_array_equal(executed_actions(demo, 800), [1, 2, 2, int(Action.STOP)])
+    np.testing.assert_array_equal(executed_actions(demo, 4), [1, 2, 2, 3])  # hit the limit
+    plain = {**demo, "expert": "fbe_near"}
+    np.testing.assert_array_equal(executed_actions(plain, 800), plain["action"])
+    with pytest.raises(ConfigError, match="previous-action"):
+        executed_actions({**demo, "obs_spec": {}}, 800)

@@ -70,6 +70,31 @@ def test_downsample_keeps_small_detections_and_normalises_depth():
     assert o["state"][7 + DEFAULT_GOAL_CATEGORIES.index("cup")] == 1.0
 
 
+def test_receptacle_channel_is_the_binned_receptacle_score():
+    """``ObsSpec.receptacle`` adds the detector's receptacle score as image channel 2 (max-binned
+    like the goal score); old specs without the field load as two-channel ones."""
+    from polo.rl.obs import observation_space
+
+    goal, recp = np.zeros((160, 120), np.float32), np.zeros((160, 120), np.float32)
+    goal[10, 10], recp[100:140, 60:100] = 0.9, 0.6
+    obs = Observation(depth=np.full((160, 120), 3.0, np.float32),
+                      instance_ids=np.full((160, 120), -1, np.int32), pose=Pose(0.0, 0.0, 0.0))
+    spec = ObsSpec(receptacle=True)
+    o = build_observation(spec, obs, Detection(goal, recp), start=Pose(0.0, 0.0, 0.0), step=0,
+                          goal_category="cup")
+    assert spec.channels == 3 and o["image"].shape == (3, 32, 24)
+    assert observation_space(spec)["image"].shape == (3, 32, 24)
+    assert observation_space(spec).contains(o)
+    np.testing.assert_allclose(o["image"][2], downsample(recp, 32, 24, reduce="max"))
+    np.testing.assert_allclose(o["image"][1], downsample(goal, 32, 24, reduce="max"))
+    assert o["image"][2].max() == pytest.approx(0.6) and o["image"][2, :16].max() == 0.0
+    two = build_observation(ObsSpec(), obs, Detection(goal, recp), start=Pose(0.0, 0.0, 0.0),
+                            step=0, goal_category="cup")
+    np.testing.assert_array_equal(two["image"], o["image"][:2])
+    old = {k: v for k, v in spec.to_dict().items() if k != "receptacle"}
+    assert ObsSpec.from_dict(old).channels == 2 and ObsSpec.from_dict(spec.to_dict()) == spec
+
+
 def test_goal_categories_match_the_simulator():
     from polo.sim.catalogue import OBJECT_CATEGORIES
 
