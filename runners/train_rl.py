@@ -50,6 +50,7 @@ log = logging.getLogger(__name__)
 
 CHECKPOINT_RE = re.compile(r"^ppo_(\d+)\.zip$")
 BC_CHECKPOINT = "bc.zip"
+STOP_MASK_LOGIT = 50.0  # ppo_stop="bc": STOP's logit is lowered by this while PPO runs
 # keys of runner.bc: the BCParams fields plus the demonstrations directory
 BC_KEYS = ("demos_dir", "epochs", "learning_rate", "batch_episodes", "seq_len", "stop_weight",
            "val_fraction", "failed", "failed_weight", "max_grad_norm")
@@ -273,6 +274,7 @@ def _make_callback(runner: TrainRLRunner, start_steps: int, t_start: float, wall
             from tqdm.auto import tqdm
 
             runner.freeze_actor(self.model, self.model.num_timesteps < runner.critic_warmup_steps)
+            runner.mask_stop(self.model, True)
             self.bar = tqdm(
                 total=runner.total_timesteps,
                 initial=start_steps,
@@ -342,6 +344,12 @@ class TrainRLRunner:
             to the launch directory; null = no cloning) and the fields of
             :class:`polo.rl.bc.BCParams`.
         critic_warmup_steps: first PPO timesteps that train the critic only (actor frozen).
+        ppo_stop: "learn" = PPO's rollouts sample STOP like any action and PPO trains it;
+            "bc" = STOP cannot be sampled in PPO's rollouts (its logit is pushed down by
+            ``STOP_MASK_LOGIT`` while PPO runs), so PPO fine-tunes how the policy moves under
+            the geodesic-progress reward while the STOP head keeps its cloned weights, which the
+            saved policy and the evaluations use. Why: with ``learn``, wrong STOPs outnumber
+            right ones in the rollouts and PPO learns never to stop (version 1; version 4).
         stop_threshold: the policy's STOP rule, stored in the policy file and used by its
             evaluations and by ``agent=rl`` (:func:`polo.rl.policy.choose_action`): STOP when
             its probability reaches this value; None = STOP sampled like any action. PPO's
@@ -386,6 +394,7 @@ class TrainRLRunner:
         lstm_hidden_size: int,
         bc: Mapping | None,
         critic_warmup_steps: int,
+        ppo_stop: str = "learn",
         stop_threshold: float | None,
         eval_split: str,
         eval_episodes: int,
@@ -461,6 +470,8 @@ class TrainRLRunner:
                                 receptacle=bool(obs_receptacle))
         self.algo, self.lstm_hidden_size = algo, int(lstm_hidden_size)
         self.critic_warmup_steps = int(critic_warmup_steps)
+        check_choice("runner.ppo_stop", ppo_stop, ("learn", "bc"))
+        self.ppo_stop = str(ppo_stop)
         self.eval_split, self.eval_episodes = eval_split, int(eval_episodes)
         self.eval_every = int(eval_every)
         self._eval_env = None
@@ -498,9 +509,7 @@ class TrainRLRunner:
         """Write ``checkpoints/ppo_<timesteps>.zip`` atomically; prune old ones."""
         self.checkpoint_dir.mkdir(parents=True, exist_ok=True)
         path = self.checkpoint_dir / f"ppo_{model.num_timesteps}.zip"
-        tmp = path.with_suffix(".zip.tmp")
-        model.save(tmp)
-        os.replace(tmp, path)
+        self.save_model(model, path)
         ckpts = sorted(
             (int(m.group(1)), p)
             for p in self.checkpoint_dir.iterdir()
@@ -592,6 +601,32 @@ class TrainRLRunner:
         log.info("train_rl: actor %s at %d timesteps", "frozen (critic warm-up)" if frozen
                  else "released", model.num_timesteps)
 
+    def mask_stop(self, model, masked: bool) -> None:
+        """With ``ppo_stop="bc"``: push the STOP logit down by ``STOP_MASK_LOGIT`` (rollouts
+        and PPO updates: STOP is never sampled and gets no gradient) or restore it (evaluations,
+        saved files). No-op otherwise."""
+        if self.ppo_stop != "bc" or getattr(model, "_polo_stop_masked", False) == masked:
+            return
+        import torch
+
+        from polo.types import Action
+
+        with torch.no_grad():
+            bias = model.policy.action_net.bias
+            bias[int(Action.STOP)] += -STOP_MASK_LOGIT if masked else STOP_MASK_LOGIT
+        model._polo_stop_masked = masked
+
+    def save_model(self, model, path: Path) -> None:
+        """``model.save`` to ``path`` atomically, with the STOP logit unmasked."""
+        masked = bool(getattr(model, "_polo_stop_masked", False))
+        self.mask_stop(model, False)
+        tmp = path.with_suffix(".zip.tmp")
+        try:
+            model.save(tmp)
+            os.replace(tmp, path)
+        finally:
+            self.mask_stop(model, masked)
+
     def evaluate(self, model) -> dict:
         """The learning curve's evaluation: ``eval_episodes`` of ``eval_split``, in-process."""
         from polo.rl.env import ObjectNavEnv
@@ -602,8 +637,13 @@ class TrainRLRunner:
             self._eval_env = ObjectNavEnv(seed=self.seed, obs_spec=self.obs_spec.to_dict(),
                                           **params, **env_components(self.sim, self.detector))
         t = time.time()
-        out = evaluate_policy(model, self._eval_env, self._eval_env.pool, seed=self.seed,
-                              stop_threshold=self.stop_threshold)
+        masked = bool(getattr(model, "_polo_stop_masked", False))
+        self.mask_stop(model, False)
+        try:
+            out = evaluate_policy(model, self._eval_env, self._eval_env.pool, seed=self.seed,
+                                  stop_threshold=self.stop_threshold)
+        finally:
+            self.mask_stop(model, masked)
         out.update({"eval/split": self.eval_split, "eval/wall_s": round(time.time() - t, 1)})
         log.info("train_rl: eval at %d timesteps: success %.2f, reward %.2f (%.0f s)",
                  model.num_timesteps, out["eval/success"], out["eval/reward"],
@@ -773,9 +813,8 @@ class TrainRLRunner:
                 self.append_log({"phase": "eval", "timesteps": int(model.num_timesteps),
                                  "env_steps": self.bc_demo_env_steps + int(model.num_timesteps),
                                  **self.evaluate(model)})
-            tmp = self.policy_path.with_suffix(".zip.tmp")
-            model.save(tmp)
-            os.replace(tmp, self.policy_path)
+            self.mask_stop(model, False)
+            self.save_model(model, self.policy_path)
             plot_training_curve(self.log_path, self.output_dir / "training_curve.png")
             rows = read_train_log(self.log_path)
             last = next((r for r in reversed(rows) if r.get("train/ep_rew_mean") is not None), {})

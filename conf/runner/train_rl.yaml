@@ -38,6 +38,7 @@ bc:                   # behaviour cloning before PPO (polo/rl/bc.py)
   max_grad_norm: 1.0
 stop_threshold: null  # the policy's STOP rule, saved with it: STOP when P(STOP) >= this; null = sampled
 critic_warmup_steps: 8192  # first PPO timesteps train the critic only (actor frozen)
+ppo_stop: learn       # learn | bc: STOP not sampled in PPO rollouts, the cloned STOP head is kept (runners/train_rl.py)
 eval_split: val       # learning-curve evaluation: the first eval_episodes of eval_split
 eval_episodes: 20     # 0 = none
 eval_every: 40000     # PPO timesteps
