@@ -253,3 +253,33 @@ def test_cloning_only_with_zero_ppo_timesteps(demos_dir, tmp_path):
     rows = [json.loads(x) for x in (tmp_path / "train_log.jsonl").read_text().splitlines()]
     assert summary["timesteps"] == 0 and {r["phase"] for r in rows} == {"bc_epoch", "bc"}
     assert (tmp_path / "policy.zip").is_file() and (tmp_path / "checkpoints" / "bc.zip").is_file()
+
+
+def test_ppo_stop_bc_keeps_the_cloned_stop_head_and_never_samples_stop(bc_ppo, demos_dir,
+                                                                        tmp_path):
+    """``runner.ppo_stop=bc``: PPO's rollouts never call STOP (every training episode runs to
+    the horizon), the saved files hold the cloned STOP logit (its bias exactly, unmasked), and
+    the rest of the actor is trained."""
+    import torch
+
+    from polo.rl.policy import load_policy
+    from polo.types import Action
+
+    out, _ = bc_ppo
+    cloned, _ = load_policy(out / "checkpoints" / "bc.zip")
+    run = tmp_path / "stop_bc"
+    (run / "checkpoints").mkdir(parents=True)
+    (run / "checkpoints" / "bc.zip").write_bytes((out / "checkpoints" / "bc.zip").read_bytes())
+    _train(run, demos_dir, total_timesteps=128, critic_warmup_steps=32, ppo_stop="bc",
+           learning_rate=1e-2, eval_episodes=0).run()
+    rows = [json.loads(x) for x in (run / "train_log.jsonl").read_text().splitlines()]
+    lens = [r["train/ep_len_mean"] for r in rows if r.get("train/ep_len_mean") is not None]
+    assert lens and all(v == SMALL["max_steps"] for v in lens)  # no STOP: truncated episodes
+    after, _ = load_policy(run / "policy.zip")
+    stop = int(Action.STOP)
+    b0, b1 = cloned.policy.action_net.bias, after.policy.action_net.bias
+    assert abs(float((b1[stop] - b0[stop]).detach())) < 1e-3  # restored, not left 50 below
+    assert not torch.equal(torch.cat([b0[:stop], b0[stop + 1:]]),
+                           torch.cat([b1[:stop], b1[stop + 1:]]))  # the other actions trained
+    with pytest.raises(ConfigError, match="runner.ppo_stop"):
+        _train(tmp_path / "bad", demos_dir, ppo_stop="never")
