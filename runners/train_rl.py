@@ -169,12 +169,16 @@ def read_train_log(path: Path) -> list[dict]:
     return rows
 
 
-def plot_training_curve(log_path: str | Path, out_path: str | Path, title: str = "") -> None:
+def plot_training_curve(log_path: str | Path, out_path: str | Path, title: str = "",
+                        others: Mapping[str, str | Path] | None = None,
+                        label: str = "") -> None:
     """The learning curve against environment steps, BC and PPO phases marked.
 
     Top: success on the evaluation episodes (``eval`` rows) and the training episodes' success
     (last 100). Bottom: mean episode reward, evaluation and training. Environment steps count the
     demonstrations' steps (the experts' episodes the cloning learned from) and then PPO's.
+    ``others``: label -> log of another run from the same start (e.g. another PPO setting),
+    whose evaluations are drawn dashed beside this run's (``label`` names this run's).
     """
     import matplotlib
 
@@ -212,7 +216,21 @@ def plot_training_curve(log_path: str | Path, out_path: str | Path, title: str =
                  color="tab:red", label=f"eval success ({evals[0].get('eval/split', 'val')}, "
                  f"{n} episodes)")
         ax2.plot([x(r) for r in evals], [r["eval/reward"] for r in evals], "o-", color="tab:red",
-                 label="eval episode reward")
+                 label="eval episode reward" + (f" ({label})" if label else ""))
+        if label:
+            ax1.lines[-1].set_label(ax1.lines[-1].get_label() + f": {label}")
+    for (name, other), color in zip((others or {}).items(), ("tab:purple", "tab:brown",
+                                                              "tab:pink"), strict=False):
+        o_rows = read_train_log(Path(other))
+        o_bc = max((int(r.get("bc_demo_env_steps", 0)) for r in o_rows
+                    if r.get("phase") == "bc"), default=0)
+        o_ev = sorted((r for r in o_rows if r.get("eval/success") is not None),
+                      key=lambda r: r.get("env_steps", o_bc + int(r.get("timesteps", 0))))
+        xs = [r.get("env_steps", o_bc + int(r.get("timesteps", 0))) for r in o_ev]
+        ax1.plot(xs, [100 * r["eval/success"] for r in o_ev], "s--", color=color,
+                 label=f"eval success: {name}")
+        ax2.plot(xs, [r["eval/reward"] for r in o_ev], "s--", color=color,
+                 label=f"eval episode reward ({name})")
     if train:
         ax1.plot([x(r) for r in train], [100 * (r["train/success"] or 0.0) for r in train],
                  color="tab:orange", alpha=0.8, label="training success (last 100 episodes)")
