@@ -1,9 +1,10 @@
 """The RL baseline's learning curve from committed training logs (``runner=train_rl``'s
 ``train_log.jsonl``): BC and PPO phases marked, other runs from the same start drawn dashed.
 
-    python scripts/rl_curve.py docs/results/rl/train_log_v4_ppo_stop_bc.jsonl \
-        --label "PPO, cloned STOP kept (ppo_stop=bc)" \
-        --other "PPO learns STOP=docs/results/rl/train_log_v4_ppo_stop_learn.jsonl" \
+    python scripts/rl_curve.py docs/results/rl/train_log_v4_ppo_stop_learn.jsonl \
+        --label "PPO learns STOP (ppo_stop=learn)" \
+        --other "cloned STOP kept (ppo_stop=bc)=docs/results/rl/train_log_v4_ppo_stop_bc.jsonl" \
+        --title "RL version 4: cloning (shipped), then two PPO fine-tunings" \
         --out docs/rl_training_curve.png
 """
 
