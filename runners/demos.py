@@ -246,8 +246,8 @@ class DemosRunner:
         step_offset_max: int,
         progress: bool,
         seed: int,
-        obs_receptacle: bool = False,
-        replay_from: str | None = None,
+        obs_receptacle: bool,
+        replay_from: str | None,
         config: dict | None = None,
     ):
         agents = dict(agents or {})
