@@ -72,6 +72,25 @@ def config_hash(cfg: dict) -> str:
     return digest(strip_config(cfg))
 
 
+SHARD_KEYS = ("shard", "num_shards")  # of the runner node: which episodes, not how each runs
+
+
+def unsharded_config(cfg: dict) -> dict:
+    """``cfg`` as its unsharded run would have it (``runner.shard=0``, ``runner.num_shards=1``):
+    the shards of one row share it, so their records share :func:`unsharded_config_hash`."""
+    cfg = json.loads(json.dumps(cfg, default=str))
+    runner = cfg.get("runner")
+    if isinstance(runner, dict) and all(k in runner for k in SHARD_KEYS):
+        runner["shard"], runner["num_shards"] = 0, 1
+    return cfg
+
+
+def unsharded_config_hash(cfg: dict) -> str:
+    """:func:`config_hash` of :func:`unsharded_config`: the hash published records carry
+    (``scripts/publish_records.py``), equal to ``config_hash`` for an unsharded run."""
+    return config_hash(unsharded_config(cfg))
+
+
 BEHAVIOUR_GLOBS = ("polo/**/*.py", "polo/assets/**/*.pt", "polo/assets/**/*.zip",
                    "runners/**/*.py", "run.py", "conf/**/*.yaml")
 

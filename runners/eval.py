@@ -29,7 +29,14 @@ from tqdm.auto import tqdm
 from polo.episode import run_episode
 from polo.errors import ConfigError, PoloError, check_choice, check_int, check_range
 from polo.metrics.episode import METRIC_KEYS, aggregate
-from polo.provenance import code_version, config_hash, display_path, source_hash, strip_config
+from polo.provenance import (
+    code_version,
+    config_hash,
+    display_path,
+    source_hash,
+    strip_config,
+    unsharded_config_hash,
+)
 from polo.results import append_jsonl, jsonable, read_jsonl, read_records, write_text_atomic
 from polo.scoring.polo import check_delta_above_prior
 
@@ -206,8 +213,10 @@ class EvalRunner:
             return
         records = read_records(path)
         wanted = {e.episode_id for e in self._episode_list()}
-        mine = [r for r in records if r.get("config_hash") == self._config_hash
-                and r.get("episode_id") in wanted]
+        # published records carry the row's unsharded hash, so every shard finds its own
+        ours = {self._config_hash, unsharded_config_hash(self.config)}
+        mine = [{**r, "config_hash": self._config_hash} for r in records
+                if r.get("config_hash") in ours and r.get("episode_id") in wanted]
         log.info("runner.seed_records: %d of %d records of %s belong to this run", len(mine),
                  len(records), display_path(path))
         try:

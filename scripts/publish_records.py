@@ -6,7 +6,10 @@ Every run dir of the sweep named ``+row=<row>`` (plus any shard keys) contribute
 ``episodes.jsonl``; the shards of a row are merged, records sorted by episode id, and written
 gzip-compressed with a fixed timestamp (the same records give the same bytes). An existing archive
 of a row is merged with the new records (the newer record of an episode wins), so publishing as
-rows or shards finish only ever adds. ``runner=table runner.sweep_dir=<out>`` rebuilds the table
+rows or shards finish only ever adds. The shards' records are published with the hash of their
+unsharded config (``polo.provenance.unsharded_config_hash``: ``runner.shard=0``,
+``runner.num_shards=1``), so a row run in shards is one row, and any shard, or the unsharded
+run, resumes from the archive. ``runner=table runner.sweep_dir=<out>`` rebuilds the table
 from the archives alone, and ``experiment=paper_table`` seeds each row's run dir from them
 (``runner.seed_records``).
 """
@@ -23,6 +26,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from polo.provenance import config_hash, unsharded_config_hash  # noqa: E402
 from polo.results import read_jsonl, read_records  # noqa: E402
 
 ROW_RE = re.compile(r"(?:^|,)\+row=([A-Za-z0-9_]+)(?:,|$)")
@@ -55,6 +59,12 @@ def main(argv: list[str] | None = None) -> int:
         if row is None or (args.rows and row not in args.rows):
             continue
         recs, _ = read_jsonl(ep_file)
+        cfg_file = ep_file.parent / "run_config.json"
+        if cfg_file.is_file():  # the shards of a row publish one hash: their unsharded config's
+            cfg = json.loads(cfg_file.read_text())
+            own, unified = config_hash(cfg), unsharded_config_hash(cfg)
+            recs = [{**r, "config_hash": unified} if r.get("config_hash") == own else r
+                    for r in recs]
         rows.setdefault(row, {}).update({r["episode_id"]: r for r in recs})
     if not rows:
         print(f"no +row= run dirs with records under {args.sweep_dir}", file=sys.stderr)

@@ -59,6 +59,52 @@ def test_an_empty_run_dir_resumes_from_compressed_records(tmp_path):
     assert all(r["config_hash"] != recs[0]["config_hash"] for r in _records(other))
 
 
+def test_shards_of_a_row_publish_one_row_and_each_shard_resumes_from_it(tmp_path):
+    """A row run in shards (different ``runner.shard``) is published as one row: its records
+    carry the unsharded config's hash, ``runner=table`` shows one row, and a shard (or the
+    unsharded run) seeded from the archive takes its own episodes back instead of re-running
+    them."""
+    sys.path.insert(0, str(ROOT / "scripts"))
+    from publish_records import main as publish
+
+    sweep = tmp_path / "sweep"
+    for k in (0, 1):
+        res = _run("runner.episodes=4", f"runner.shard={k}", "runner.num_shards=2",
+                   f"hydra.run.dir='{sweep}/+row=random,runner.shard={k}'")
+        assert res.returncode == 0, res.stderr[-2000:]
+    shard_hashes = {r["config_hash"] for k in (0, 1)
+                    for r in _records(sweep / f"+row=random,runner.shard={k}")}
+    assert len(shard_hashes) == 2  # a run dir's own hash names its shard
+    assert publish([str(sweep), str(tmp_path / "pub")]) == 0
+    published = tmp_path / "pub" / "episodes_random.jsonl.gz"
+    with gzip.open(published, "rt") as f:
+        recs = [json.loads(x) for x in f]
+    assert len(recs) == 4 and len({r["config_hash"] for r in recs}) == 1
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    res = subprocess.run([sys.executable, "run.py", "runner=table",
+                          f"runner.sweep_dir={tmp_path / 'pub'}"], cwd=ROOT, env=env,
+                         capture_output=True, text=True, timeout=180)
+    assert res.returncode == 0, res.stderr[-2000:]
+    table = (tmp_path / "pub" / "table.md").read_text()
+    random_rows = [ln for ln in table.splitlines() if ln.startswith("| Random |")]
+    assert random_rows and all("[config" not in ln and "| 4 |" in ln for ln in random_rows)
+
+    whole = tmp_path / "whole"  # the unsharded run: all four taken, nothing re-run
+    res = _run("runner.episodes=4", f"runner.seed_records={published}", f"hydra.run.dir={whole}")
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert sorted(r["finished_at"] for r in _records(whole)) == sorted(
+        r["finished_at"] for r in recs)
+    assert {r["config_hash"] for r in _records(whole)} == {recs[0]["config_hash"]}
+    one = tmp_path / "one"  # shard 1 of 2 takes back its two episodes, under its own hash
+    res = _run("runner.episodes=4", "runner.shard=1", "runner.num_shards=2",
+               f"runner.seed_records={published}", f"hydra.run.dir={one}")
+    assert res.returncode == 0, res.stderr[-2000:]
+    mine = _records(one)
+    assert len(mine) == 2 and {r["config_hash"] for r in mine} == (
+        {r["config_hash"] for r in _records(sweep / "+row=random,runner.shard=1")})
+    assert {r["finished_at"] for r in mine} <= {r["finished_at"] for r in recs}
+
+
 def test_a_corrupt_records_file_is_one_line_and_a_missing_one_starts_afresh(tmp_path):
     bad = tmp_path / "episodes_x.jsonl.gz"
     bad.write_bytes(b"\x1f\x8b not really gzip")
