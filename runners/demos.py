@@ -297,9 +297,8 @@ class DemosRunner:
 
             self.learner = RLAgent(name="rl", policy_path=str(driver), deterministic=False,
                                    stop_threshold="policy", device="cpu")
-            if self.learner.spec != self.spec:
-                raise ConfigError("runner.driver", f"{driver} observes {self.learner.spec}; the "
-                                  f"demonstrations record {self.spec}")
+            # the learner builds its own observation (its zip's spec) from each percept, so it
+            # may observe another one than the demonstrations record (e.g. no receptacle channel)
         check_choice("runner.start", start, ("episode", "near_goal"))
         self.start = str(start)
         try:

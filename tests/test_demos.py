@@ -203,6 +203,15 @@ def test_dagger_driver_labels_the_learners_states_with_the_experts_actions(first
     assert "fbe_dagger" in summary["experts"]
     with pytest.raises(ConfigError, match="runner.driver_mix"):
         demos_runner(tmp_path / "bad", driver=DEFAULT_POLICY, driver_mix=1.5)
+    # the driver observes its own spec: a three-channel driver labels two-channel recordings
+    two = demos_runner(tmp_path / "two", experts=["fbe"], episodes=1, driver=DEFAULT_POLICY,
+                       driver_mix=1.0, obs_receptacle=False)
+    assert two.learner.spec.receptacle and not two.spec.receptacle
+    two.run()
+    d2 = read_demo(two.path("fbe", ep.episode_id))
+    assert d2["image"].shape[1] == 2
+    np.testing.assert_array_equal(d2["action"], plain["action"])
+    np.testing.assert_array_equal(d2["image"], plain["image"][:, :2])
 
 
 def test_near_goal_starts_and_step_offset(first_run, tmp_path):
