@@ -95,6 +95,19 @@ class DemoRecorder:
         return None
 
 
+def _files_summary(files: list[Path]) -> dict:
+    """Counts of demonstration ``files``: episodes, successful ones, steps, bytes on disk."""
+    metas = [read_demo(f) for f in files]
+    steps = sum(m["steps"] for m in metas)
+    size = sum(f.stat().st_size for f in files)
+    return {"episodes": len(metas),
+            "successful_episodes": int(sum(bool(m["success"]) for m in metas)),
+            "steps": int(steps),
+            "successful_steps": int(sum(m["steps"] for m in metas if m["success"])),
+            "bytes": int(size),
+            "bytes_per_step": size / steps if steps else None}
+
+
 class ReplayAgent:
     """Executes the recorded actions of one demonstration (no map, no planning) and reports the
     recorded label of each step as :attr:`last_label` (for :class:`DemoRecorder`)."""
@@ -362,9 +375,8 @@ class DemosRunner:
         limit = int(demo["steps"])
         executed = executed_actions(demo, self._recorded_max_steps(src, demo))
         offset = int(round(float(demo["state"][0, 4]) * old.max_steps))
-        rec = DemoRecorder(self.spec, labels=None, step_offset=offset)
         agent = ReplayAgent(executed, demo["action"])
-        rec.labels = agent
+        rec = DemoRecorder(self.spec, labels=agent, step_offset=offset)
         result = run_episode(sim=self.sim, detector=self.detector, mapper=None, agent=agent,
                              episode=episode, checked_distance=self.checked_distance,
                              recorder=rec, max_steps=limit, seed=self.seed)
@@ -444,15 +456,8 @@ class DemosRunner:
                    "s_per_step": round(wall / new_steps, 4) if new_steps else None,
                    "experts": {}}
         for g in groups:
-            out = [self.demo_dir / g / f.name for f in mine if f.parent.name == g]
-            metas = [read_demo(p) for p in out]
-            steps = sum(m["steps"] for m in metas)
-            size = sum(p.stat().st_size for p in out)
-            summary["experts"][g] = {
-                "episodes": len(metas),
-                "successful_episodes": int(sum(bool(m["success"]) for m in metas)),
-                "steps": int(steps), "bytes": int(size),
-                "bytes_per_step": size / steps if steps else None}
+            summary["experts"][g] = _files_summary(
+                [self.demo_dir / g / f.name for f in mine if f.parent.name == g])
         self._write_summary(summary)
         log.info("demos: replayed %d files (%d steps) in %.0f s", len(todo), new_steps, wall)
         return summary
@@ -497,18 +502,9 @@ class DemosRunner:
         summary = {"episodes_requested": self.episodes, "max_steps": self.max_steps,
                    "obs_spec": self.spec.to_dict(), "experts": {}}
         for x in self.agents:
-            files = [self.path(x, e.episode_id) for e in mine]
-            metas = [read_demo(f) for f in files]
-            steps = sum(m["steps"] for m in metas)
-            size = sum(f.stat().st_size for f in files)
             n_new = new[x]["steps"]
             summary["experts"][self.key(x)] = {
-                "episodes": len(metas),
-                "successful_episodes": int(sum(bool(m["success"]) for m in metas)),
-                "steps": int(steps),
-                "successful_steps": int(sum(m["steps"] for m in metas if m["success"])),
-                "bytes": int(size),
-                "bytes_per_step": size / steps if steps else None,
+                **_files_summary([self.path(x, e.episode_id) for e in mine]),
                 "new_episodes": new[x]["episodes"],
                 "new_steps": n_new,
                 "wall_s": round(wall[x], 2),
