@@ -3,6 +3,7 @@ evaluates its parameters on the test split.
 
     python scripts/tuned_row.py multirun/tune_polonet           # print the best trial + the row
     python scripts/tuned_row.py multirun/tune_polonet --write   # write conf/row/polonet_tuned.yaml
+    python scripts/tuned_row.py multirun/tune_polonet --publish docs/results/tune_polonet
 
 The study is read from ``<sweep dir>/optuna.db`` (it may still be running: the best complete trial
 so far is shown, with how many trials are complete). The row takes the agent and detector of the
@@ -10,16 +11,27 @@ best trial's run dir (its ``run_config.json``) and is named ``<agent>_tuned``: i
 (``conf/table/paper.yaml`` names it, e.g. "POLoNet (tuned on val)"). Then
 ``python run.py experiment=paper_table '+row=polonet_tuned'`` runs it on the test split into the
 table's sweep dir. Needs the tune extra (optuna).
+
+``--publish DIR`` writes the study's records, small enough to commit: ``trials.csv`` (every
+complete trial: parameters, success with its Wilson 95% interval, SPL, E/D and CP/D as ratios of
+sums), ``trial_episodes.jsonl.gz`` (every trial's episode records, each tagged with its trial
+number and parameters; each trial's mean success is checked against the value the study holds),
+``study.png`` (success over the search space and trial by trial) and ``README.md``.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
+import gzip
+import io
 import json
+import math
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
 # an unfilled value: not a number, so a run of the row fails on it, saying what to do (OmegaConf's
 # "???" would not do: merged over the agent's default it leaves the default in place)
 PLACEHOLDER = "untuned (python scripts/tuned_row.py multirun/tune_polonet --write)"
@@ -143,13 +155,147 @@ def _title(agent: str) -> str | None:
     return names.get(f"{agent}_tuned")
 
 
+def trial_records(sweep: Path, study) -> list[tuple[object, Path, list[dict]]]:
+    """Every complete trial of ``study`` with its run dir and episode records, in trial order.
+    Raises SystemExit when a trial's run dir is missing or its records do not give its value."""
+    from optuna.trial import TrialState
+
+    from polo.results import read_jsonl
+
+    out = []
+    for t in sorted(study.get_trials(deepcopy=False), key=lambda t: t.number):
+        if t.state != TrialState.COMPLETE:
+            continue
+        found = trial_run_dir(sweep, t.params)
+        if found is None:
+            raise SystemExit(f"error: no run dir under {sweep} holds trial {t.number}'s "
+                             f"parameters {t.params}")
+        recs, _ = read_jsonl(found[0] / "episodes.jsonl")
+        mean = sum(float(r["success"]) for r in recs) / max(len(recs), 1)
+        if not recs or not math.isclose(mean, float(t.value), abs_tol=1e-9):
+            raise SystemExit(f"error: {found[0]}/episodes.jsonl gives success {mean:.4f} over "
+                             f"{len(recs)} episodes, but the study holds {t.value:.4f} for trial "
+                             f"{t.number}: the run dir is not that trial's")
+        out.append((t, found[0], recs))
+    if not out:
+        raise SystemExit("error: no complete trial yet")
+    return out
+
+
+def trial_rows(trials) -> list[dict]:
+    """One summary row per trial: parameters, success + Wilson 95%, SPL, ratio-of-sums E/D, CP/D."""
+    from polo.metrics.paired import wilson
+
+    rows = []
+    for t, run_dir, recs in trials:
+        n = len(recs)
+        k = int(round(sum(float(r["success"]) for r in recs)))
+        lo, hi = wilson(k, n)
+        dist = sum(float(r["path_length"]) for r in recs)
+        rows.append({
+            "trial": t.number, **{k2: float(v) for k2, v in t.params.items()},
+            "episodes": n, "successes": k, "success": k / n, "success_lo": lo, "success_hi": hi,
+            "spl": sum(float(r["spl"]) for r in recs) / n,
+            "e_d": sum(float(r["explored_area"]) for r in recs) / dist if dist else float("nan"),
+            "cp_d": sum(float(r["checked_area"]) for r in recs) / dist if dist else float("nan"),
+            "run_dir": run_dir.name,
+        })
+    return rows
+
+
+def plot_study(rows: list[dict], best: int, path: Path) -> None:
+    """Left: success over the (beta, lambda) plane; right: success trial by trial, best so far."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    keys = [k for k in rows[0] if k.startswith("agent.")]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    ax = axes[0]
+    if len(keys) >= 2:
+        x, y = ([r[keys[0]] for r in rows], [r[keys[1]] for r in rows])
+        sc = ax.scatter(x, y, c=[100 * r["success"] for r in rows], cmap="viridis", s=60,
+                        edgecolors="k", linewidths=0.5)
+        b = next(r for r in rows if r["trial"] == best)
+        ax.scatter([b[keys[0]]], [b[keys[1]]], marker="*", s=320, facecolors="none",
+                   edgecolors="r", linewidths=1.5, label=f"best (trial {best})")
+        for r in rows:
+            ax.annotate(str(r["trial"]), (r[keys[0]], r[keys[1]]), fontsize=7,
+                        xytext=(4, 3), textcoords="offset points")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel(keys[0])
+        ax.set_ylabel(keys[1])
+        fig.colorbar(sc, ax=ax, label="val success (%)")
+        ax.legend(loc="best", fontsize=8)
+    ax = axes[1]
+    t = [r["trial"] for r in rows]
+    s = [100 * r["success"] for r in rows]
+    err = [[100 * (r["success"] - r["success_lo"]) for r in rows],
+           [100 * (r["success_hi"] - r["success"]) for r in rows]]
+    ax.errorbar(t, s, yerr=err, fmt="o", ms=4, capsize=2, label="trial (Wilson 95%)")
+    ax.step(t, [max(s[: i + 1]) for i in range(len(s))], where="post", color="r",
+            label="best so far")
+    ax.set_xlabel("trial")
+    ax.set_ylabel(f"val success (%), {rows[0]['episodes']} episodes")
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def publish_study(sweep: Path, study, out: Path) -> list[dict]:
+    """Write the study's records into ``out`` (see the module docstring); return the trial rows."""
+    trials = trial_records(sweep, study)
+    rows = trial_rows(trials)
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "trials.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]), lineterminator="\n")
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
+    buf = io.BytesIO()
+    with gzip.GzipFile(fileobj=buf, mode="wb", mtime=0) as f:
+        for t, _, recs in trials:
+            for r in sorted(recs, key=lambda r: r["episode_id"]):
+                tagged = {**r, "trial": t.number, "params": dict(t.params)}
+                f.write((json.dumps(tagged, separators=(",", ":"), sort_keys=True) + "\n")
+                        .encode())
+    (out / "trial_episodes.jsonl.gz").write_bytes(buf.getvalue())
+    best = study.best_trial.number
+    plot_study(rows, best, out / "study.png")
+    keys = [k for k in rows[0] if k.startswith("agent.")]
+    lines = [f"# Tuning study `{study.study_name}` ({len(rows)} complete trials)", "",
+             f"Written by `python scripts/tuned_row.py {_shown(sweep)} --publish {_shown(out)}`"
+             f" from the study's database and run dirs. Each trial: {rows[0]['episodes']} "
+             "val episodes (the same for every trial); E/D and CP/D are ratios of sums.", "",
+             "![study](study.png)", "",
+             "| trial | " + " | ".join(keys) + " | success % [Wilson 95%] | SPL | E/D | CP/D |",
+             "| --- | " + " | ".join("---" for _ in keys) + " | --- | --- | --- | --- |"]
+    for r in sorted(rows, key=lambda r: (-r["success"], r["trial"])):
+        mark = " (best)" if r["trial"] == best else ""
+        lines.append(f"| {r['trial']}{mark} | " + " | ".join(f"{r[k]:.3g}" for k in keys)
+                     + f" | {100 * r['success']:.1f} [{100 * r['success_lo']:.1f}, "
+                     f"{100 * r['success_hi']:.1f}] | {r['spl']:.3f} | {r['e_d']:.2f} | "
+                     f"{r['cp_d']:.3f} |")
+    (out / "README.md").write_text("\n".join(lines) + "\n")
+    print(f"published {len(rows)} trials -> {_shown(out)}")
+    return rows
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("sweep_dir", type=Path, help="the study's sweep dir (multirun/tune_polonet)")
     ap.add_argument("--study", default=None, help="study name (when optuna.db holds several)")
     ap.add_argument("--write", action="store_true", help="write the row into conf/row/")
+    ap.add_argument("--publish", type=Path, default=None, metavar="DIR",
+                    help="write the study's records (trials.csv, episodes, plot) into DIR")
     args = ap.parse_args(argv)
-    text, path = best_row(args.sweep_dir, load_study(args.sweep_dir, args.study))
+    study = load_study(args.sweep_dir, args.study)
+    text, path = best_row(args.sweep_dir, study)
+    if args.publish is not None:
+        publish_study(args.sweep_dir, study, args.publish)
     if args.write:
         path.write_text(text)
         print(f"wrote {path.relative_to(ROOT)}")

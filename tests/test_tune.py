@@ -10,6 +10,7 @@ import json
 import os
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import pytest
@@ -188,3 +189,63 @@ def test_tiny_study_runs_resumes_and_gives_a_row(tmp_path):
     assert row.agent.name == "polonet_tuned"
     assert {"agent.beta": row.agent.beta, "agent.lambda_": row.agent.lambda_} == dict(
         best.best_params)
+
+
+def _fake_trial_dir(sweep: Path, beta: float, lam: float, successes: list[int]) -> Path:
+    run = sweep / f"agent.beta={beta},agent.lambda_={lam}"
+    run.mkdir(parents=True)
+    cfg = {"agent": {"name": "polonet", "beta": beta, "lambda_": lam},
+           "runner": {"split": "val", "labels": {"detector": "detic_like"}}}
+    (run / "run_config.json").write_text(json.dumps(cfg))
+    recs = [{"episode_id": f"val_h{j:05d}_e000", "success": float(s), "spl": 0.5 * s,
+             "path_length": 2.0 + j, "explored_area": 4.0, "checked_area": 0.1 * s}
+            for j, s in enumerate(successes)]
+    (run / "episodes.jsonl").write_text("".join(json.dumps(r) + "\n" for r in recs))
+    return run
+
+
+def test_publish_study_writes_checked_trial_records_table_and_plot(tmp_path):
+    import csv
+    import gzip
+
+    optuna = _optuna()
+    from optuna.distributions import LogUniformDistribution  # optuna 2.x (the sweeper's pin)
+
+    m = _script()
+    sweep, out = tmp_path / "sweep", tmp_path / "out"
+    space = {"agent.beta": LogUniformDistribution(0.5, 20.0),
+             "agent.lambda_": LogUniformDistribution(0.01, 1.0)}
+    study = optuna.create_study(study_name="s", direction="maximize")
+    runs = []
+    for beta, lam, succ in [(1.0, 0.1, [1, 0, 0, 1]), (3.0, 0.05, [1, 1, 1, 0])]:
+        runs.append(_fake_trial_dir(sweep, beta, lam, succ))
+        with warnings.catch_warnings():  # create_trial / add_trial are "experimental" in 2.x
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            study.add_trial(optuna.trial.create_trial(
+                params={"agent.beta": beta, "agent.lambda_": lam}, distributions=space,
+                value=sum(succ) / len(succ)))
+    rows = m.publish_study(sweep, study, out)
+    assert [(r["trial"], r["successes"], r["episodes"]) for r in rows] == [(0, 2, 4), (1, 3, 4)]
+    # ratios of sums, not means of ratios: 16 m^2 over 2+3+4+5 = 14 m
+    assert rows[0]["e_d"] == pytest.approx(16.0 / 14.0)
+    assert rows[1]["cp_d"] == pytest.approx(0.3 / 14.0)
+    lo, hi = rows[1]["success_lo"], rows[1]["success_hi"]
+    assert lo < 0.75 < hi and 0.0 < lo and hi < 1.0
+    with open(out / "trials.csv") as f:
+        table = list(csv.DictReader(f))
+    assert [(t["trial"], float(t["agent.beta"]), t["successes"]) for t in table] == [
+        ("0", 1.0, "2"), ("1", 3.0, "3")]
+    with gzip.open(out / "trial_episodes.jsonl.gz", "rt") as f:
+        recs = [json.loads(line) for line in f]
+    assert len(recs) == 8
+    assert {(r["trial"], r["params"]["agent.beta"]) for r in recs} == {(0, 1.0), (1, 3.0)}
+    assert (out / "study.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    readme = (out / "README.md").read_text()
+    assert "| 1 (best) | 3 | 0.05 | 75.0 [" in readme
+    assert str(tmp_path) not in (out / "trials.csv").read_text()  # run dir names, not paths
+    # records that do not give the study's value are refused, naming the run dir
+    (runs[0] / "episodes.jsonl").write_text(json.dumps(
+        {"episode_id": "val_h00000_e000", "success": 0.0, "spl": 0.0, "path_length": 1.0,
+         "explored_area": 1.0, "checked_area": 0.0}) + "\n")
+    with pytest.raises(SystemExit, match=r"gives success 0\.0000 over 1 episodes.*holds 0\.5000"):
+        m.publish_study(sweep, study, out)
