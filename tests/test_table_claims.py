@@ -206,6 +206,20 @@ def test_paper_pairs(tmp_path):
             ("polonet", 5.0, "gt", "polonet", 5.0, "detic_like")} <= set(got)
 
 
+def test_tuned_row_is_paired_with_the_fixed_betas_whatever_its_beta(tmp_path):
+    table = build_table(_sweep(tmp_path, [("polonet", 1.0, 25), ("polonet", 3.0, 22),
+                                          ("polonet", 5.0, 20), ("polonet_tuned", 2.37, 30)]))
+    got = {(a.agent, a.beta, b.agent, b.beta): d for a, b, d in paired_rows(table, PAPER)}
+    assert {("polonet_tuned", 2.37, "polonet", 1.0), ("polonet_tuned", 2.37, "polonet", 3.0),
+            ("polonet", 5.0, "polonet_tuned", 2.37)} <= set(got)
+    assert got[("polonet_tuned", 2.37, "polonet", 1.0)].diff == pytest.approx(5 / N)
+    # `any` still needs a beta: an agent without one is not a tuned row's match
+    from polo.metrics.table import matches
+
+    [fbe] = [r for r in build_table(_sweep(tmp_path / "b", [("fbe", None, 3)])).rows]
+    assert not matches(fbe, {"agent": "fbe", "beta": "any"})
+
+
 def test_paper_pairs_skip_absent_rows(tmp_path):
     table = build_table(_sweep(tmp_path, [("polonet", 3.0, 20), ("polo_r", 5.0, 25)]))
     got = [(a.agent, a.beta, b.agent) for a, b, _ in paired_rows(table, PAPER)]

@@ -39,8 +39,9 @@ rows:
   - {agent: polonet, beta: 5.0, success: 20.31, spl: 0.083, e_d: 3.52, cp_d: 0.044}
   - {agent: polonet, beta: 5.0, detector: gt, success: 56.7}
 # Paired differences in success (A minus B on the same episodes; Newcombe 95% interval, exact
-# McNemar p). The reference is compared with every other row of its split and detector; then the
-# pairs the paper compares. A pair whose rows are absent from a sweep is skipped.
+# McNemar p; `beta: any` matches a row of any beta). The reference is compared with every other
+# row of its split and detector; then the pairs the paper compares. A pair whose rows are absent
+# from a sweep is skipped.
 paired_reference: {agent: polonet, beta: 5.0, detector: detic_like}
 paired_pairs:
   - [{agent: polo_r, beta: 5.0}, {agent: polo_2d, beta: 5.0}]          # 3D vs 2D maps
@@ -52,6 +53,9 @@ paired_pairs:
   - [{agent: polonet, beta: 5.0}, {agent: polo_r, beta: 5.0}]
   - [{agent: fbe, detector: gt}, {agent: fbe}]                         # ground truth vs DETIC
   - [{agent: polonet, beta: 5.0, detector: gt}, {agent: polonet, beta: 5.0}]
+  # beyond the paper: the row tuned on val against the fixed betas (its beta comes from the study)
+  - [{agent: polonet_tuned, beta: any}, {agent: polonet, beta: 1.0}]
+  - [{agent: polonet_tuned, beta: any}, {agent: polonet, beta: 3.0}]
 # The paper's claims, checked on our test split (the "Claims" section of table.md and claims.json;
 # the tests and verdict rules are in polo/metrics/claims.py). test: greater (rows [A, B]: A above
 # B), highest (rows [S, ...]: S above each other row), increasing (success rising along the rows);

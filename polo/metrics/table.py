@@ -371,13 +371,17 @@ def order_rows(rows: list[Row], order: list[str] | None) -> list[Row]:
 PAPER_KEYS = ("names", "legacy_beta_free", "order", "rows", "paired_reference", "paired_pairs",
               "claims")
 NOISY_DETECTOR = "detic_like"  # the detector a row spec means when it names none
+ANY_BETA = "any"  # a row spec's beta that matches every beta (the tuned row's comes from a study)
 
 
 def matches(row: Row, spec: dict) -> bool:
     """Whether ``row`` is the row a spec ``{agent, beta, detector}`` names: beta absent or null
-    for agents without one, detector absent for the noisy (DETIC-like) one; a row with other
-    settings than the paper's (a variant label) matches no spec."""
-    return (row.agent == spec.get("agent") and row.beta == _beta(spec.get("beta"))
+    for agents without one, ``any`` for a row whose beta is not known in advance (a tuned row),
+    detector absent for the noisy (DETIC-like) one; a row with other settings than the paper's (a
+    variant label) matches no spec."""
+    beta = spec.get("beta")
+    return (row.agent == spec.get("agent")
+            and (row.beta is not None if beta == ANY_BETA else row.beta == _beta(beta))
             and row.detector == spec.get("detector", NOISY_DETECTOR) and not row.label)
 
 
