@@ -15,6 +15,11 @@ and cannot open a SQLite file in a sweep dir that does not exist yet. Here:
 * a trial left running by an interrupted sweep is closed as failed and queued again with the same
   parameters, so it resumes in its own run dir (same overrides, same directory, finished episodes
   skipped);
+* a seeded sampler started on a study that already has trials is re-seeded from its seed and
+  the study's trial count (``continue_sampler``): restarted as it was, it would draw its first
+  parameters again and repeat trials already run (whose run dirs then answer at once). A resumed
+  study is therefore reproducible from where it was interrupted, not trial for trial the
+  uninterrupted one (a sampler's random stream cannot be rewound);
 * the directory of a ``sqlite:///`` storage is created first;
 * a study on the test split is refused: parameters are tuned on val, and test rows only use them.
 
@@ -63,6 +68,26 @@ def resume_study(study, n_trials: int) -> int:
     return remaining
 
 
+def continue_sampler(sampler, n_before: int) -> bool:
+    """Re-seed ``sampler`` (and a random sampler it starts with, as TPE does) for a study that
+    already holds ``n_before`` trials, deterministically: from the first draw of its own seeded
+    stream, the trial count and its position. Returns whether it was re-seeded (samplers without
+    a NumPy random state, and new studies, are left alone)."""
+    import numpy as np
+
+    if n_before <= 0:
+        return False
+    own = [sampler, getattr(sampler, "_random_sampler", None)]
+    seeded = [s for s in own if isinstance(getattr(s, "_rng", None), np.random.RandomState)]
+    for k, s in enumerate(seeded):
+        first = int(s._rng.randint(2**31 - 1))
+        s._rng = np.random.RandomState([first, int(n_before), k])
+    if not seeded:
+        log.warning("sampler %s has no random state to continue: a resumed study may repeat "
+                    "trials", type(sampler).__name__)
+    return bool(seeded)
+
+
 class ResumableOptunaSweeper(Sweeper):
     """Takes the optuna sweeper's config (``hydra/sweeper=optuna``) and runs the plugin's
     sweeper on a resumed study (see the module docstring)."""
@@ -92,5 +117,7 @@ class ResumableOptunaSweeper(Sweeper):
         if impl.storage is not None:
             study = optuna.create_study(study_name=impl.study_name, storage=impl.storage,
                                         directions=impl._get_directions(), load_if_exists=True)
+            n_before = len(study.get_trials(deepcopy=False))
             impl.n_trials = resume_study(study, impl.n_trials)
+            continue_sampler(impl.sampler, n_before)
         return self._sweeper.sweep(arguments)

@@ -155,14 +155,16 @@ def _title(agent: str) -> str | None:
     return names.get(f"{agent}_tuned")
 
 
-def trial_records(sweep: Path, study) -> list[tuple[object, Path, list[dict]]]:
-    """Every complete trial of ``study`` with its run dir and episode records, in trial order.
-    Raises SystemExit when a trial's run dir is missing or its records do not give its value."""
+def trial_records(sweep: Path, study) -> tuple[list[tuple[object, Path, list[dict]]], dict]:
+    """Every complete trial of ``study`` with its run dir and episode records, in trial order, and
+    ``{trial: earlier trial}`` for trials that repeated an earlier one's parameters (so its run
+    dir: they are left out of the first list). Raises SystemExit when a trial's run dir is missing
+    or its records do not give its value."""
     from optuna.trial import TrialState
 
     from polo.results import read_jsonl
 
-    out = []
+    out, repeats, seen = [], {}, {}
     for t in sorted(study.get_trials(deepcopy=False), key=lambda t: t.number):
         if t.state != TrialState.COMPLETE:
             continue
@@ -170,6 +172,10 @@ def trial_records(sweep: Path, study) -> list[tuple[object, Path, list[dict]]]:
         if found is None:
             raise SystemExit(f"error: no run dir under {sweep} holds trial {t.number}'s "
                              f"parameters {t.params}")
+        if found[0] in seen:
+            repeats[t.number] = seen[found[0]]
+            continue
+        seen[found[0]] = t.number
         recs, _ = read_jsonl(found[0] / "episodes.jsonl")
         mean = sum(float(r["success"]) for r in recs) / max(len(recs), 1)
         if not recs or not math.isclose(mean, float(t.value), abs_tol=1e-9):
@@ -179,7 +185,7 @@ def trial_records(sweep: Path, study) -> list[tuple[object, Path, list[dict]]]:
         out.append((t, found[0], recs))
     if not out:
         raise SystemExit("error: no complete trial yet")
-    return out
+    return out, repeats
 
 
 def trial_rows(trials) -> list[dict]:
@@ -247,7 +253,7 @@ def plot_study(rows: list[dict], best: int, path: Path) -> None:
 
 def publish_study(sweep: Path, study, out: Path) -> list[dict]:
     """Write the study's records into ``out`` (see the module docstring); return the trial rows."""
-    trials = trial_records(sweep, study)
+    trials, repeats = trial_records(sweep, study)
     rows = trial_rows(trials)
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "trials.csv", "w", newline="") as f:
@@ -264,12 +270,16 @@ def publish_study(sweep: Path, study, out: Path) -> list[dict]:
                         .encode())
     (out / "trial_episodes.jsonl.gz").write_bytes(buf.getvalue())
     best = study.best_trial.number
+    best = repeats.get(best, best)
     plot_study(rows, best, out / "study.png")
     keys = [k for k in rows[0] if k.startswith("agent.")]
     lines = [f"# Tuning study `{study.study_name}` ({len(rows)} complete trials)", "",
              f"Written by `python scripts/tuned_row.py {_shown(sweep)} --publish {_shown(out)}`"
              f" from the study's database and run dirs. Each trial: {rows[0]['episodes']} "
              "val episodes (the same for every trial); E/D and CP/D are ratios of sums.", "",
+             *([f"Trials {', '.join(f'{k} (= {v})' for k, v in repeats.items())} repeated the "
+                "parameters of an earlier trial, so they took its run dir and result; each is "
+                "listed once, as the earlier trial.", ""] if repeats else []),
              "![study](study.png)", "",
              "| trial | " + " | ".join(keys) + " | success % [Wilson 95%] | SPL | E/D | CP/D |",
              "| --- | " + " | ".join("---" for _ in keys) + " | --- | --- | --- | --- |"]

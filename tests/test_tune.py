@@ -224,8 +224,13 @@ def test_publish_study_writes_checked_trial_records_table_and_plot(tmp_path):
             study.add_trial(optuna.trial.create_trial(
                 params={"agent.beta": beta, "agent.lambda_": lam}, distributions=space,
                 value=sum(succ) / len(succ)))
+    with warnings.catch_warnings():  # a resumed study that repeated trial 1's parameters
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        study.add_trial(optuna.trial.create_trial(
+            params={"agent.beta": 3.0, "agent.lambda_": 0.05}, distributions=space, value=0.75))
     rows = m.publish_study(sweep, study, out)
     assert [(r["trial"], r["successes"], r["episodes"]) for r in rows] == [(0, 2, 4), (1, 3, 4)]
+    assert "Trials 2 (= 1) repeated the parameters" in (out / "README.md").read_text()
     # ratios of sums, not means of ratios: 16 m^2 over 2+3+4+5 = 14 m
     assert rows[0]["e_d"] == pytest.approx(16.0 / 14.0)
     assert rows[1]["cp_d"] == pytest.approx(0.3 / 14.0)
@@ -249,3 +254,52 @@ def test_publish_study_writes_checked_trial_records_table_and_plot(tmp_path):
          "explored_area": 1.0, "checked_area": 0.0}) + "\n")
     with pytest.raises(SystemExit, match=r"gives success 0\.0000 over 1 episodes.*holds 0\.5000"):
         m.publish_study(sweep, study, out)
+
+
+def test_a_resumed_seeded_sampler_does_not_repeat_the_studys_first_trials(tmp_path):
+    optuna = _optuna()
+    from optuna.distributions import LogUniformDistribution
+
+    from hydra_plugins.polo_optuna_sweeper import continue_sampler
+
+    space = {"agent.beta": LogUniformDistribution(0.5, 20.0),
+             "agent.lambda_": LogUniformDistribution(0.01, 1.0)}
+    storage = f"sqlite:///{tmp_path}/optuna.db"
+    first = optuna.create_study(study_name="s", storage=storage, direction="maximize",
+                                sampler=optuna.samplers.TPESampler(seed=0))
+    for v in (0.4, 0.6):
+        first.tell(first.ask(space), v)
+    run_params = [t.params for t in first.trials]
+
+    def restarted(continued: bool):
+        sampler = optuna.samplers.TPESampler(seed=0)  # the sweep's config, instantiated again
+        study = optuna.load_study(study_name="s", storage=storage, sampler=sampler)
+        assert continue_sampler(sampler, len(study.trials) if continued else 0) is continued
+        return sampler, study
+
+    # as the plugin restarts it, the seeded sampler draws the study's first trial again
+    _, plain = restarted(False)
+    assert plain.ask(space).params == run_params[0]
+    plain.tell(plain.trials[-1].number, state=optuna.trial.TrialState.FAIL)
+    # continued, it draws new parameters
+    _, study = restarted(True)
+    assert study.ask(space).params not in run_params
+    # deterministically: two restarts from the same point draw the same stream
+    a, b = optuna.samplers.TPESampler(seed=0), optuna.samplers.TPESampler(seed=0)
+    assert continue_sampler(a, 3) and continue_sampler(b, 3)
+    assert a._rng.rand() == b._rng.rand()
+    assert a._random_sampler._rng.rand() == b._random_sampler._rng.rand()
+    c, plain_sampler = optuna.samplers.TPESampler(seed=0), optuna.samplers.TPESampler(seed=0)
+    continue_sampler(c, 4)
+    assert c._random_sampler._rng.rand() != plain_sampler._random_sampler._rng.rand()
+
+
+def test_sweeper_config_gives_a_seeded_sampler_that_can_be_continued():
+    _optuna()
+    from hydra.utils import instantiate
+
+    from hydra_plugins.polo_optuna_sweeper import continue_sampler
+
+    cfg = compose_config(["experiment=tune_polonet"])
+    sweeper = instantiate(cfg.hydra.sweeper)
+    assert continue_sampler(sweeper._impl.sampler, 4)
