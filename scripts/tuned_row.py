@@ -134,8 +134,9 @@ def best_row(sweep: Path, study) -> tuple[str, Path]:
     agent, detector = cfg["agent"]["name"], cfg["runner"]["labels"]["detector"]
     episodes = len(json.loads((run_dir / "run_request.json").read_text())["episode_ids"])
     print(f"run dir: {run_dir}")
-    provenance = (f"Study {study.study_name}: trial {best.number} of {complete} complete, "
-                  f"success {best.value:.3f} on {episodes} {cfg['runner']['split']} episodes.")
+    provenance = (f"Study {study.study_name}: the best of {complete} complete trials (trial "
+                  f"{best.number}), success {best.value:.3f} on {episodes} "
+                  f"{cfg['runner']['split']} episodes.")
     text = row_text(agent, detector, best.params, _shown(sweep), provenance, title=_title(agent))
     return text, ROOT / "conf" / "row" / f"{agent}_tuned.yaml"
 

@@ -74,10 +74,15 @@ def test_tune_experiment_search_space_names_real_keys():
         value = OmegaConf.select(cfg, key, default=None)
         assert isinstance(value, float), f"{key} is not a float of the composed config"
         assert space.startswith("tag(log, interval(")
-    # the tuned row sets exactly the tuned keys, untuned until the study fills them in
+    # the tuned row sets exactly the tuned keys: untuned until the study fills them in, then
+    # values inside the search space
     row = OmegaConf.load(ROW)
-    assert {k: OmegaConf.select(row, k) for k in sweeper.params} == dict.fromkeys(
-        sweeper.params, _script().PLACEHOLDER)
+    values = {k: OmegaConf.select(row, k) for k in sweeper.params}
+    assert set(values) == set(sweeper.params) == set(_row_values())
+    if values != dict.fromkeys(sweeper.params, _script().PLACEHOLDER):
+        for key, space in sweeper.params.items():
+            lo, hi = (float(x) for x in space.split("interval(")[1].rstrip(")").split(","))
+            assert lo <= values[key] <= hi, (key, values[key], space)
 
 
 def test_search_space_of_a_command_line_sweep_is_added(tmp_path):
@@ -125,11 +130,22 @@ def test_resume_counts_complete_trials_and_requeues_interrupted_ones(tmp_path):
     assert resume_study(optuna.load_study(study_name="s", storage=storage), 1) == 0
 
 
+def _row_values() -> dict:
+    row = OmegaConf.load(ROW)
+    return {"agent.beta": row.agent.beta, "agent.lambda_": row.agent.lambda_}
+
+
 def test_tuned_row_file_is_the_scripts_template():
     m = _script()
-    params = {"agent.beta": m.PLACEHOLDER, "agent.lambda_": m.PLACEHOLDER}
+    params = _row_values()
+    tuned = params != {"agent.beta": m.PLACEHOLDER, "agent.lambda_": m.PLACEHOLDER}
+    provenance = m.UNTUNED
+    if tuned:  # written by --write from the study: its provenance line names the best trial
+        assert all(isinstance(v, float) for v in params.values()), params
+        [provenance] = [line[2:] for line in ROW.read_text().splitlines()
+                        if line.startswith("# Study tune_polonet: the best of ")]
     assert ROW.read_text() == m.row_text("polonet", "detic_like", params, "multirun/tune_polonet",
-                                         m.UNTUNED, title=m._title("polonet"))
+                                         provenance, title=m._title("polonet"))
     filled = OmegaConf.create(m.row_text("polonet", "detic_like", {"agent.beta": 2.5,
                                                                   "agent.lambda_": 0.05},
                                          "multirun/tune_polonet", "Study ..."))
@@ -139,14 +155,29 @@ def test_tuned_row_file_is_the_scripts_template():
     assert "polonet_tuned" in names.order
 
 
-def test_untuned_row_is_a_test_row_that_refuses_to_run():
+def test_tuned_row_is_a_test_row_with_the_studys_best_values_or_refuses_to_run():
     from polo.testing import make
 
+    m = _script()
     overrides = ["experiment=paper_table", "+row=polonet_tuned"]
     cfg = compose_config(overrides)
     assert cfg.agent.name == "polonet_tuned" and cfg.runner.split == "test"
-    with pytest.raises(ConfigError, match=r"agent\.(beta|lambda_).*untuned \(python scripts"):
-        make("agent", overrides)  # not POLoNet's defaults under the tuned row's name
+    params = _row_values()
+    if params == {"agent.beta": m.PLACEHOLDER, "agent.lambda_": m.PLACEHOLDER}:
+        with pytest.raises(ConfigError, match=r"agent\.(beta|lambda_).*untuned \(python scripts"):
+            make("agent", overrides)  # not POLoNet's defaults under the tuned row's name
+        return
+    # the published study (docs/results/tune_polonet/trials.csv) holds the row's values as its
+    # best trial: the row is the study's, not hand-edited
+    import csv
+
+    with open(ROOT / "docs" / "results" / "tune_polonet" / "trials.csv") as f:
+        trials = list(csv.DictReader(f))
+    best = max(trials, key=lambda t: (float(t["success"]), -int(t["trial"])))
+    for key, value in params.items():
+        assert float(best[key]) == pytest.approx(value, rel=1e-5), key
+    agent = make("agent", overrides)
+    assert (agent.beta, agent.lambda_) == (params["agent.beta"], params["agent.lambda_"])
 
 
 def _run(*args, cwd=ROOT, timeout=900):

@@ -3,7 +3,7 @@
 # are the best trial's of the tuning study on the val split in multirun/tune_polonet
 # (conf/experiment/tune_polonet.yaml), written by
 #   python scripts/tuned_row.py multirun/tune_polonet --write
-# Not tuned yet: a run of this row stops at its first untuned value.
+# Study tune_polonet: the best of 12 complete trials (trial 13), success 0.720 on 50 val episodes.
 # Run it on the test split (the table never tunes on test):
 #   python run.py experiment=paper_table '+row=polonet_tuned'
 defaults:
@@ -13,5 +13,5 @@ defaults:
 
 agent:
   name: polonet_tuned
-  beta: untuned (python scripts/tuned_row.py multirun/tune_polonet --write)
-  lambda_: untuned (python scripts/tuned_row.py multirun/tune_polonet --write)
+  beta: 0.5081710438952918
+  lambda_: 0.010961169704858411
