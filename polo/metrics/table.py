@@ -421,7 +421,8 @@ def spec_name(paper: dict | None, spec: dict) -> str:
     """``POLoNet β=5``, ``FBE (gt)``: a row spec's name (the noisy detector is not named)."""
     beta = _beta(spec.get("beta"))
     det = spec.get("detector", NOISY_DETECTOR)
-    return (display_name(paper, str(spec.get("agent"))) + ("" if beta is None else f" β={beta:g}")
+    return (display_name(paper, str(spec.get("agent")))
+            + ("" if beta is None else f" β={_fmt_beta(beta)}")
             + ("" if det == NOISY_DETECTOR else f" ({det})"))
 
 
@@ -443,7 +444,8 @@ def _fmt_paper(v: float | None, decimals: int) -> str:
 
 
 def _fmt_beta(b: float | None) -> str:
-    return "-" if b is None else f"{b:g}"
+    """A beta as a reader wants it: 1, 3, 5, or 0.508 for a tuned one (the CSV keeps it all)."""
+    return "-" if b is None else f"{b:.3g}"
 
 
 def success_wilson(row: Row) -> str:
@@ -685,7 +687,7 @@ def plot_curves(table: Table, path: str | Path, paper: dict | None = None,
         color = cmap(pairs.index((r.agent, r.beta)) % cmap.N)
         label = f"{display_name(paper, r.agent)}"
         if r.beta is not None:
-            label += f" β={r.beta:g}"
+            label += f" β={_fmt_beta(r.beta)}"
         label += f" [{r.detector}]" + (f" {r.split}" if len({x.split for x in rows}) > 1 else "")
         style = "--" if r.detector == GT_DETECTOR else "-"
         for ax, key in zip(axes, ("explored_curve", "checked_curve"), strict=True):
