@@ -106,10 +106,13 @@ class TableCallback(Callback):
             log.info("table callback: no episode results under %s; no table", sweep_dir)
             return
         paper = load_paper(config, self.paper) if self.paper else None
+        # a sweep told to mix code versions (its jobs' runner.accept_code_change) gets a table
+        accept = bool(OmegaConf.select(config, "runner.accept_code_change", default=False))
         try:
-            write_table(sweep_dir, paper=paper, plot=self.plot)
+            write_table(sweep_dir, paper=paper, plot=self.plot, accept_code_change=accept)
         except Exception as exc:  # noqa: BLE001 - the sweep's results stay; say how to redo it
             log.error("table callback failed (%s); rerun it with: python run.py runner=table "
-                      "runner.sweep_dir=%s", exc, sweep_dir)
+                      "runner.sweep_dir=%s%s", exc, sweep_dir,
+                      "" if accept else " (runner.accept_code_change=true to mix code versions)")
             return
         log.info("results table: %s", sweep_dir / "table.md")

@@ -214,6 +214,27 @@ def test_callback_writes_table_with_paper_numbers(sweep, tmp_path):
     assert not (empty / "table.md").exists()
 
 
+def test_callback_follows_the_sweeps_accept_code_change(tmp_path, caplog):
+    """A sweep run with runner.accept_code_change=true (rows resumed from records of older code)
+    gets its table at the end; without it the callback says how to build it."""
+    from runners.callbacks import TableCallback
+
+    s = tmp_path / "sweep"
+    _run_dir(s, "agent=fbe", [{**_ep(i, "fbe", None), "code_hash": f"c{i % 2}"}
+                              for i in range(4)])
+
+    def cfg(accept):
+        return OmegaConf.create({"hydra": {"sweep": {"dir": str(s)}},
+                                 "runner": {"accept_code_change": accept}})
+
+    with caplog.at_level("ERROR"):
+        TableCallback(paper=None, plot=False).on_multirun_end(cfg(False))
+    assert not (s / "table.md").exists()
+    assert "mix" in caplog.text and "runner.accept_code_change=true" in caplog.text
+    TableCallback(paper=None, plot=False).on_multirun_end(cfg(True))
+    assert "| 4 |" in (s / "table.md").read_text()
+
+
 def test_agents_that_ignore_beta_show_no_beta(tmp_path):
     """A row's beta comes from the records' ``uses_beta`` (the agent's own); records written
     before it was recorded fall back to the table config's legacy list."""
