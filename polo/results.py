@@ -46,6 +46,22 @@ def append_jsonl(path: str | Path, record: dict) -> None:
         os.fsync(f.fileno())
 
 
+def write_records(path: str | Path, records: list[dict]) -> None:
+    """Write ``records`` gzip-compressed (``.jsonl.gz``, what :func:`read_records` reads) with a
+    fixed timestamp and sorted keys, so the same records give the same bytes; atomically."""
+    import gzip
+    import io
+
+    path = Path(path)
+    buf = io.BytesIO()
+    with gzip.GzipFile(fileobj=buf, mode="wb", mtime=0) as f:
+        for r in records:
+            f.write((json.dumps(r, separators=(",", ":"), sort_keys=True) + "\n").encode())
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_bytes(buf.getvalue())
+    tmp.replace(path)
+
+
 def read_records(path: str | Path) -> list[dict]:
     """Every record of a ``.jsonl`` or gzip-compressed ``.jsonl.gz`` file (published results);
     DataFileError naming the file if it cannot be read."""

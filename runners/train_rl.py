@@ -28,6 +28,7 @@ from the latest checkpoint.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import logging
@@ -634,16 +635,22 @@ class TrainRLRunner:
             bias[int(Action.STOP)] += -STOP_MASK_LOGIT if masked else STOP_MASK_LOGIT
         model._polo_stop_masked = masked
 
-    def save_model(self, model, path: Path) -> None:
-        """``model.save`` to ``path`` atomically, with the STOP logit unmasked."""
+    @contextlib.contextmanager
+    def stop_unmasked(self, model):
+        """The STOP logit unmasked for the block (saving, evaluating), then as it was."""
         masked = bool(getattr(model, "_polo_stop_masked", False))
         self.mask_stop(model, False)
-        tmp = path.with_suffix(".zip.tmp")
         try:
-            model.save(tmp)
-            os.replace(tmp, path)
+            yield
         finally:
             self.mask_stop(model, masked)
+
+    def save_model(self, model, path: Path) -> None:
+        """``model.save`` to ``path`` atomically, with the STOP logit unmasked."""
+        tmp = path.with_suffix(".zip.tmp")
+        with self.stop_unmasked(model):
+            model.save(tmp)
+            os.replace(tmp, path)
 
     def evaluate(self, model) -> dict:
         """The learning curve's evaluation: ``eval_episodes`` of ``eval_split``, in-process."""
@@ -655,13 +662,9 @@ class TrainRLRunner:
             self._eval_env = ObjectNavEnv(seed=self.seed, obs_spec=self.obs_spec.to_dict(),
                                           **params, **env_components(self.sim, self.detector))
         t = time.time()
-        masked = bool(getattr(model, "_polo_stop_masked", False))
-        self.mask_stop(model, False)
-        try:
+        with self.stop_unmasked(model):
             out = evaluate_policy(model, self._eval_env, self._eval_env.pool, seed=self.seed,
                                   stop_threshold=self.stop_threshold)
-        finally:
-            self.mask_stop(model, masked)
         out.update({"eval/split": self.eval_split, "eval/wall_s": round(time.time() - t, 1)})
         log.info("train_rl: eval at %d timesteps: success %.2f, reward %.2f (%.0f s)",
                  model.num_timesteps, out["eval/success"], out["eval/reward"],

@@ -17,8 +17,6 @@ from the archives alone, and ``experiment=paper_table`` seeds each row's run dir
 from __future__ import annotations
 
 import argparse
-import gzip
-import io
 import json
 import re
 import sys
@@ -27,7 +25,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from polo.provenance import config_hash, unsharded_config_hash  # noqa: E402
-from polo.results import read_jsonl, read_records  # noqa: E402
+from polo.results import read_jsonl, read_records, write_records  # noqa: E402
 
 ROW_RE = re.compile(r"(?:^|,)\+row=([A-Za-z0-9_]+)(?:,|$)")
 
@@ -35,16 +33,6 @@ ROW_RE = re.compile(r"(?:^|,)\+row=([A-Za-z0-9_]+)(?:,|$)")
 def row_of(run_dir: Path) -> str | None:
     m = ROW_RE.search(run_dir.name)
     return m.group(1) if m else None
-
-
-def write_archive(path: Path, records: list[dict]) -> None:
-    buf = io.BytesIO()
-    with gzip.GzipFile(fileobj=buf, mode="wb", mtime=0) as f:
-        for r in records:
-            f.write((json.dumps(r, separators=(",", ":"), sort_keys=True) + "\n").encode())
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_bytes(buf.getvalue())
-    tmp.replace(path)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -75,7 +63,7 @@ def main(argv: list[str] | None = None) -> int:
         merged = {r["episode_id"]: r for r in read_records(path)} if path.exists() else {}
         merged.update(new)
         records = [merged[k] for k in sorted(merged)]
-        write_archive(path, records)
+        write_records(path, records)
         print(f"{row}: {len(records)} episodes -> {path}")
     return 0
 

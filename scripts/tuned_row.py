@@ -23,8 +23,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import gzip
-import io
 import json
 import math
 import sys
@@ -190,21 +188,19 @@ def trial_records(sweep: Path, study) -> tuple[list[tuple[object, Path, list[dic
 
 
 def trial_rows(trials) -> list[dict]:
-    """One summary row per trial: parameters, success + Wilson 95%, SPL, ratio-of-sums E/D, CP/D."""
-    from polo.metrics.paired import wilson
+    """One summary row per trial: parameters, success + Wilson 95%, SPL, ratio-of-sums E/D, CP/D
+    (aggregated as the results table does: :class:`polo.metrics.table.Row`)."""
+    from polo.metrics.table import Row
 
     rows = []
     for t, run_dir, recs in trials:
-        n = len(recs)
-        k = int(round(sum(float(r["success"]) for r in recs)))
-        lo, hi = wilson(k, n)
-        dist = sum(float(r["path_length"]) for r in recs)
+        row = Row(agent="", beta=None, detector="", split="", episodes=recs)
+        lo, hi = row.wilson()
         rows.append({
-            "trial": t.number, **{k2: float(v) for k2, v in t.params.items()},
-            "episodes": n, "successes": k, "success": k / n, "success_lo": lo, "success_hi": hi,
-            "spl": sum(float(r["spl"]) for r in recs) / n,
-            "e_d": sum(float(r["explored_area"]) for r in recs) / dist if dist else float("nan"),
-            "cp_d": sum(float(r["checked_area"]) for r in recs) / dist if dist else float("nan"),
+            "trial": t.number, **{k: float(v) for k, v in t.params.items()},
+            "episodes": len(recs), "successes": row.successes,
+            "success": row.successes / len(recs), "success_lo": lo, "success_hi": hi,
+            **{k: row.authors(k) for k in ("spl", "e_d", "cp_d")},
             "run_dir": run_dir.name,
         })
     return rows
@@ -254,6 +250,8 @@ def plot_study(rows: list[dict], best: int, path: Path) -> None:
 
 def publish_study(sweep: Path, study, out: Path) -> list[dict]:
     """Write the study's records into ``out`` (see the module docstring); return the trial rows."""
+    from polo.results import write_records
+
     trials, repeats = trial_records(sweep, study)
     rows = trial_rows(trials)
     out.mkdir(parents=True, exist_ok=True)
@@ -262,14 +260,9 @@ def publish_study(sweep: Path, study, out: Path) -> list[dict]:
         w.writeheader()
         for r in rows:
             w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
-    buf = io.BytesIO()
-    with gzip.GzipFile(fileobj=buf, mode="wb", mtime=0) as f:
-        for t, _, recs in trials:
-            for r in sorted(recs, key=lambda r: r["episode_id"]):
-                tagged = {**r, "trial": t.number, "params": dict(t.params)}
-                f.write((json.dumps(tagged, separators=(",", ":"), sort_keys=True) + "\n")
-                        .encode())
-    (out / "trial_episodes.jsonl.gz").write_bytes(buf.getvalue())
+    write_records(out / "trial_episodes.jsonl.gz",
+                  [{**r, "trial": t.number, "params": dict(t.params)} for t, _, recs in trials
+                   for r in sorted(recs, key=lambda r: r["episode_id"])])
     best = study.best_trial.number
     best = repeats.get(best, best)
     plot_study(rows, best, out / "study.png")
