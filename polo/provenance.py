@@ -128,3 +128,73 @@ def strip_cwd(obj):
     if isinstance(obj, (list, tuple)):
         return [strip_cwd(v) for v in obj]
     return obj
+
+
+# -- the machine's part of a result ------------------------------------------------------------
+# CPU flags that can change a number: native bf16 (POLoNet's optional bf16 autocast) and the SIMD
+# width numba and oneDNN compile for (fast-math reductions may be vectorised differently)
+CPU_FLAGS = ("avx2", "avx512f", "avx512_bf16", "amx_bf16", "amx_tile")
+
+
+@functools.lru_cache(maxsize=1)
+def cpu_features() -> dict:
+    """The :data:`CPU_FLAGS` this CPU has, its model name, and the CPU name LLVM (numba) targets."""
+    flags: set[str] = set()
+    model = "?"
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("flags") and not flags:
+                    flags = set(line.split(":", 1)[1].split())
+                elif line.startswith("model name") and model == "?":
+                    model = line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    try:
+        import llvmlite.binding as llvm
+
+        target = llvm.get_host_cpu_name()
+    except Exception:  # noqa: BLE001 - informative only
+        target = "?"
+    return {"model": model, "llvm_target": target,
+            "flags": [f for f in CPU_FLAGS if f in flags]}
+
+
+def effective_precision(obj) -> str:
+    """The arithmetic an agent decides in: its scorer's (or its own) resolved ``precision``
+    (``bf16`` / ``fp32``); agents without a network decide in fp32/fp64 (``fp32``)."""
+    for o in (getattr(obj, "scorer", None), obj):
+        p = getattr(o, "precision", None)
+        if isinstance(p, str):
+            return p
+    return "fp32"
+
+
+def runtime(agent=None) -> dict:
+    """What of the machine and its libraries can change a result: the agent's effective precision,
+    torch's and numba's thread counts, the CPU features of :func:`cpu_features` and the versions
+    of the numeric packages. Every record and summary carries it (``runtime``)."""
+    import importlib.metadata as md
+
+    import numba
+    import torch
+
+    versions = {}
+    for pkg in ("torch", "numba", "numpy", "mujoco"):
+        try:
+            versions[pkg] = md.version(pkg)
+        except md.PackageNotFoundError:
+            versions[pkg] = None
+    return {"precision": effective_precision(agent), "torch_threads": torch.get_num_threads(),
+            "numba_threads": int(numba.get_num_threads()), "cpu": cpu_features(),
+            "versions": versions}
+
+
+def record_precision(record: dict) -> str:
+    """The effective precision of a results record: its ``runtime.precision``; records written
+    before it was recorded are ``fp32`` unless the agent has a network that could run in bf16
+    (POLoNet: ``unrecorded``, since ``precision: auto`` chose per machine)."""
+    p = (record.get("runtime") or {}).get("precision")
+    if p:
+        return str(p)
+    return "unrecorded" if str(record.get("agent")) == "polonet" else "fp32"

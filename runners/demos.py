@@ -309,7 +309,8 @@ class DemosRunner:
             from polo.agents.rl_agent import RLAgent
 
             self.learner = RLAgent(name="rl", policy_path=str(driver), deterministic=False,
-                                   stop_threshold="policy", device="cpu")
+                                   stop_threshold="policy", device="cpu",
+                                   num_threads=None)
             # the learner builds its own observation (its zip's spec) from each percept, so it
             # may observe another one than the demonstrations record (e.g. no receptacle channel)
         check_choice("runner.start", start, ("episode", "near_goal"))

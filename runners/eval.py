@@ -33,6 +33,7 @@ from polo.provenance import (
     code_version,
     config_hash,
     display_path,
+    runtime,
     source_hash,
     strip_config,
     unsharded_config_hash,
@@ -249,6 +250,7 @@ class EvalRunner:
             "split": self.split, "shard": self.shard, "num_shards": self.num_shards,
             "episodes": self.episodes, "episode_ids": [e.episode_id for e in todo_all]})
         todo = [e for e in todo_all if e.episode_id not in done_ids]
+        self._runtime = runtime(self.agent)
         if done_ids & wanted:
             log.info("resuming: %d of %d episodes already done", len(done_ids & wanted),
                      len(todo_all))
@@ -270,7 +272,7 @@ class EvalRunner:
                 record = {**self.labels, "uses_beta": self.agent.uses_beta, **res,
                           "code_version": code_version(),
                           "code_hash": source_hash(), "config_hash": self._config_hash,
-                          "finished_at": t0}
+                          "runtime": self._runtime, "finished_at": t0}
                 try:
                     append_jsonl(self.episodes_path, record)
                 except OSError as exc:
@@ -326,6 +328,10 @@ class EvalRunner:
             "code_version": code_version(),
             "code_hashes": sorted({str(r.get("code_hash")) for r in results}),
             "config_hash": getattr(self, "_config_hash", None),
+            "runtime": getattr(self, "_runtime", None) or runtime(self.agent),
+            # records of another machine (precision, threads, CPU) in this summary
+            "runtimes": [json.loads(t) for t in sorted({json.dumps(r["runtime"], sort_keys=True)
+                                                        for r in results if r.get("runtime")})],
             "config": self.config,
         }
         self._write_json("summary.json", summary)

@@ -15,7 +15,7 @@ batch_size: 8
 max_pairs: null                               # null = every test pair
 device: cpu
 num_threads: null
-precision: auto                               # auto (bf16 where native) | bf16 | fp32
+precision: fp32                               # fp32 (same on every CPU) | bf16 | auto (bf16 where native)
 sample_candidates: 150                        # reference row: exact POLo on this many random cells (POLo-R)
 metrics_path: null                            # also write metrics.json here (docs/results/polonet/metrics.json)
 seed: ${seed}

@@ -30,6 +30,8 @@ class RLAgent:
             reaches it, the move sampled among the others; None = STOP sampled like any action
             (:func:`polo.rl.policy.choose_action`).
         device: torch device of the policy.
+        num_threads: torch intra-op threads (None: leave torch's setting alone); a process-wide
+            torch setting, as the POLoNet scorer's.
     """
 
     uses_maps = False
@@ -43,11 +45,17 @@ class RLAgent:
         deterministic: bool,
         stop_threshold: float | str | None,
         device: str,
+        num_threads: int | None,
     ):
-        from polo.errors import check_choice
+        import torch
+
+        from polo.errors import check_choice, check_range
         from polo.rl.policy import PolicyActor, load_policy
 
         check_choice("agent.device", str(device).split(":")[0], ("cpu", "cuda", "mps"))
+        if num_threads is not None:
+            check_range("agent.num_threads", num_threads, 1)
+            torch.set_num_threads(int(num_threads))
         self.name = name
         self.policy_path = str(policy_path or DEFAULT_POLICY)
         self.model, self.spec = load_policy(self.policy_path, device=device)
