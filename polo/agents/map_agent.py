@@ -38,6 +38,12 @@ class MapAgent:
         forward_step, turn_deg: the robot's motion (for lookahead).
         lambda_: path-cost decay of scores (exp(-lambda d_z)).
         field_every: steps a distance field is reused before re-planning on the updated map.
+        progress_steps, progress_distance: the progress watchdog (:meth:`_no_progress`).
+        bad_goal_radius: candidates this close to a goal the watchdog dropped are not goals.
+        block_stalled_passage: when the watchdog drops a goal, also block (as a bump) the planned
+            path one step beyond the closest point the robot reached, so that the planner stops
+            routing every later goal through a gap the follower cannot take (False: today's
+            protocol, the goal alone is dropped).
     """
 
     uses_maps = True
@@ -60,6 +66,7 @@ class MapAgent:
         progress_steps: int = 15,
         progress_distance: float = 0.2,
         bad_goal_radius: float = 1.0,
+        block_stalled_passage: bool = False,
     ):
         check_range("agent.replan_every", replan_every, 1)
         check_range("agent.p_stop", p_stop, 0, 1, lo_open=True)
@@ -85,6 +92,7 @@ class MapAgent:
         self.progress_steps = progress_steps
         self.progress_distance = progress_distance
         self.bad_goal_radius = bad_goal_radius
+        self.block_stalled_passage = bool(block_stalled_passage)
         self._rng = np.random.default_rng(seed)
         self.last_info: AgentInfo | None = None
 
@@ -106,7 +114,8 @@ class MapAgent:
         self._cache = None
         self._path: np.ndarray | None = None
         self._bad_goals: list[np.ndarray] = []
-        self._progress = (math.inf, 0)
+        self._progress = (math.inf, 0, None)  # (best goal field, steps since, where)
+        self._blocked_passages = 0
 
     # ---------------------------------------------------------------- helpers -----------------
     def _planning_map(self, maps: MapView, pose: Pose, extra=None) -> PlanningMap:
@@ -181,7 +190,7 @@ class MapAgent:
             key = ("explore", float(self._goal[0]), float(self._goal[1]))
             pmap, field = self._field(maps, pose, key, self._goal, radius)
             here = self._field_at(pmap, field, pose)
-            need_new = not np.isfinite(here) or self._no_progress(here)
+            need_new = not np.isfinite(here) or self._no_progress(here, pose, pmap, field)
         if need_new:
             pmap = self._planning_map(maps, pose)
             from_robot = self.planner.distance_field(pmap, self._robot_cell(pmap, pose))
@@ -199,7 +208,7 @@ class MapAgent:
                 return Action.TURN_LEFT
             self._idle = 0
             self._goal = np.asarray(goal, dtype=float)
-            self._progress = (math.inf, 0)
+            self._progress = (math.inf, 0, None)
             key = ("explore", float(self._goal[0]), float(self._goal[1]))
             pmap, field = self._field(maps, pose, key, self._goal, radius, pmap=pmap)
         action = self._follow(pmap, field, pose)
@@ -224,20 +233,39 @@ class MapAgent:
         self._path = descend_path(field, pmap.grid, pose.x, pose.y)
         return pmap, field
 
-    def _no_progress(self, here: float) -> bool:
+    def _no_progress(self, here: float, pose: Pose, pmap: PlanningMap,
+                     field: np.ndarray) -> bool:
         """Progress watchdog: a goal whose path cost has not dropped by ``progress_distance``
         within ``progress_steps`` steps (a passage the follower cannot take, a map artefact) is
-        dropped and avoided from then on. ``here``: the goal field at the robot."""
-        best, since = self._progress
+        dropped and avoided from then on; with ``block_stalled_passage`` the passage is blocked
+        too (:meth:`_block_passage`). ``here``: the goal field at the robot."""
+        best, since, where = self._progress
         if here < best - self.progress_distance:
-            self._progress = (here, 0)
+            self._progress = (here, 0, (pose.x, pose.y))
             return False
-        self._progress = (best, since + 1)
+        self._progress = (best, since + 1, where)
         if since + 1 >= self.progress_steps:
             self._bad_goals.append(self._goal.copy())
+            if self.block_stalled_passage:
+                self._block_passage(where or (pose.x, pose.y), pmap, field)
             self._goal = None
             return True
         return False
+
+    def _block_passage(self, xy, pmap: PlanningMap, field: np.ndarray) -> None:
+        """Block the planned path just beyond ``xy`` (the closest point to the dropped goal the
+        robot reached): the first waypoint more than one forward step from it becomes a bump,
+        an obstacle of the planning map from then on."""
+        path = descend_path(field, pmap.grid, float(xy[0]), float(xy[1]))
+        if len(path) < 2:
+            return
+        d = np.hypot(path[:, 0] - xy[0], path[:, 1] - xy[1])
+        ahead = np.nonzero(d > self.forward_step)[0]
+        if len(ahead) == 0:
+            return
+        self._bumps.append((float(path[ahead[0], 0]), float(path[ahead[0], 1])))
+        self._blocked_passages += 1
+        self._cache = None
 
     def _near_bad_goal(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         return self._near(self._bad_goals, x, y, self.bad_goal_radius)
