@@ -55,9 +55,10 @@ class RowCheck:
         if self.error:
             return f"{self.row}: NOT CHECKED: {self.error}"
         if self.ok:
-            extra = f" (new fields not compared: {', '.join(sorted(self.only_new))})" \
-                if self.only_new else ""
-            return f"{self.row}: reproduced {self.checked} of {self.checked} episodes exactly{extra}"
+            extra = (f" (new fields not compared: {', '.join(sorted(self.only_new))})"
+                     if self.only_new else "")
+            n = self.checked
+            return f"{self.row}: reproduced {n} of {n} episodes exactly{extra}"
         parts = []
         if self.differing:
             eid, diffs = next(iter(self.differing.items()))
@@ -99,8 +100,8 @@ def compare(new: dict, old: dict) -> tuple[list[str], set[str], set[str]]:
         if _same(a, b):
             continue
         if isinstance(a, list) and isinstance(b, list) and len(a) > 4:
-            i = next((i for i, (x, y) in enumerate(zip(a, b)) if not _same(x, y)),
-                     min(len(a), len(b)))
+            pairs = enumerate(zip(a, b, strict=False))
+            i = next((i for i, (x, y) in pairs if not _same(x, y)), min(len(a), len(b)))
             diffs.append(f"{k} from step {i} (len {len(a)} vs {len(b)})")
         else:
             diffs.append(f"{k} {_show(a)} != {_show(b)}")

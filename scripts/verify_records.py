@@ -44,12 +44,14 @@ def main(argv: list[str] | None = None) -> int:
           f"{', '.join(rt['cpu']['flags']) or 'no listed flags'}), torch "
           f"{rt['versions']['torch']}, numba {rt['versions']['numba']}", flush=True)
     bad = 0
-    lines = []
     for path in paths:
-        check = check_archive(path, args.episodes, base=args.base)
-        lines.append(check.line())
-        print(lines[-1], flush=True)
-        bad += not check.ok
+        try:
+            check = check_archive(path, args.episodes, base=args.base)
+            line, ok = check.line(), check.ok
+        except PoloError as exc:  # a corrupt or unreadable archive: this row's verdict
+            line, ok = f"{path.name}: NOT CHECKED: {exc}", False
+        print(line, flush=True)
+        bad += not ok
     print(f"{len(paths) - bad} of {len(paths)} rows reproduced", flush=True)
     return 1 if bad else 0
 

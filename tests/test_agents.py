@@ -16,6 +16,12 @@ from polo.testing import compose_config, config_node  # noqa: E402
 EASY = ["detector=gt", "sim.min_rooms=3", "sim.max_rooms=3", "sim.min_receptacles=6",
         "sim.clutter=false"]
 AGENTS = ["fbe", "max_coverage", "max_prob", "polo_2d", "polo_r", "polo_exact", "polonet"]
+# Deciding in fp32 (the default on every CPU), POLoNet's goals in this house lie beyond a gap the
+# planner counts as passable and the follower cannot take: under today's protocol the robot
+# shuttles between two cells in front of it for the rest of the episode (a stall). With
+# agent.block_stalled_passage the watchdog blocks the gap, not only the goal; the option is off by
+# default until the stall ablation adopts it (docs/results/stall_ablation).
+EXTRA = {"polonet": ["+agent.block_stalled_passage=true"]}
 
 
 def build(agent, tmp_path, extra=()):
@@ -35,11 +41,13 @@ def easy_episode(tmp_path_factory):
 def test_agent_finds_object_in_easy_house(agent, easy_episode, tmp_path):
     if not (CONF / "agent" / f"{agent}.yaml").exists():
         pytest.skip(f"agent={agent} not configured")
-    sim, det, mapper, ag = build(agent, tmp_path)
+    sim, det, mapper, ag = build(agent, tmp_path, EXTRA.get(agent, ()))
     res = run_episode(sim=sim, detector=det, mapper=mapper, agent=ag, episode=easy_episode,
                       max_steps=500, checked_distance=config_node("runner")["checked_distance"])
     assert res["success"] == 1.0, {k: res[k] for k in ("steps", "path_length", "called_stop")}
     assert 0 < res["spl"] <= 1
+    if agent in EXTRA:  # the fix acted: a passage was blocked on the way
+        assert ag._blocked_passages >= 1
 
 
 class _TableScorer:

@@ -1,8 +1,11 @@
 """Behaviour pins: the first 60 steps of one val episode per agent, with the noisy detector.
 
-The values were recorded on commit 790bfa2 (before the issue-17 refactors) and reproduced on the
-refactored code. A change that moves any of them changes what the agents do: if that is intended,
-say so in the commit and re-pin; a refactor must leave them alone.
+A change that moves any of them changes what the agents do: if that is intended, say so in the
+commit and re-pin; a refactor must leave them alone. Every pin is of the default config, which
+decides in fp32 on every CPU (POLoNet's ``scorer.precision: fp32``); POLoNet's bf16 decisions
+(an opt-in) have their own pin, checked where the CPU runs bf16 natively (emulated bf16 is slow
+and need not round the same). ``precision=auto`` with the bf16 detection forced off must give
+the fp32 pin, so a bf16 machine checks the fallback other machines take.
 """
 
 from __future__ import annotations
@@ -18,26 +21,52 @@ PINS = {
         "explored_area": 40.495, "checked_area": 0.0, "path_length": 6.25},
     "polo_r": {"steps": 60, "final_pose": [6.222785, 4.986241, 2.494955],
         "explored_area": 30.9125, "checked_area": 0.0, "path_length": 8.0},
-    "polonet": {"steps": 60, "final_pose": [5.811993, 3.374957, -2.217433],
-        "explored_area": 23.17, "checked_area": 0.0, "path_length": 7.25},
+    "polonet": {"steps": 60, "final_pose": [5.921211, 5.057284, 0.924159],
+        "explored_area": 33.615, "checked_area": 0.0, "path_length": 7.75},
     "max_coverage": {"steps": 60, "final_pose": [3.247772, 1.971518, 1.971357],
         "explored_area": 46.6575, "checked_area": 0.0, "path_length": 6.75},
 }
 
 
-@pytest.mark.parametrize("agent", sorted(PINS))
-def test_agent_behaviour_is_pinned(agent, tmp_path):
+# POLoNet deciding in bf16 (agent.scorer.precision=bf16), recorded on a CPU with AMX / AVX-512 BF16
+BF16_PIN = {"steps": 60, "final_pose": [5.811993, 3.374957, -2.217433],
+            "explored_area": 23.17, "checked_area": 0.0, "path_length": 7.25}
+
+
+def _pinned_run(agent, tmp_path, extra=()):
     from hydra.utils import instantiate
 
-    cfg = compose_config([f"agent={agent}", "detector=detic_like"], tmp_path)
+    cfg = compose_config([f"agent={agent}", "detector=detic_like", *extra], tmp_path)
     sim = instantiate(cfg.sim)
     ep = sim.episodes("val", 1)[0]
     r = run_episode(sim=sim, detector=instantiate(cfg.detector), mapper=instantiate(cfg.mapper),
                     agent=instantiate(cfg.agent), episode=ep, max_steps=60,
                     checked_distance=cfg.runner.checked_distance)
-    pin = PINS[agent]
     assert ep.episode_id == EPISODE
-    got = {"steps": r["steps"], "final_pose": [round(v, 6) for v in r["final_pose"]],
-           "explored_area": round(r["explored_area"], 6),
-           "checked_area": round(r["checked_area"], 6), "path_length": round(r["path_length"], 6)}
-    assert got == pin
+    return {"steps": r["steps"], "final_pose": [round(v, 6) for v in r["final_pose"]],
+            "explored_area": round(r["explored_area"], 6),
+            "checked_area": round(r["checked_area"], 6), "path_length": round(r["path_length"], 6)}
+
+
+@pytest.mark.parametrize("agent", sorted(PINS))
+def test_agent_behaviour_is_pinned(agent, tmp_path, monkeypatch):
+    from polo.learning import precision
+
+    # the default must not depend on the CPU: pretend this one runs bf16 natively
+    monkeypatch.setattr(precision, "bf16_supported", lambda device="cpu": True)
+    assert _pinned_run(agent, tmp_path) == PINS[agent]
+
+
+def test_auto_precision_without_native_bf16_gives_the_fp32_decisions(tmp_path, monkeypatch):
+    from polo.learning import precision
+
+    monkeypatch.setattr(precision, "bf16_supported", lambda device="cpu": False)
+    assert _pinned_run("polonet", tmp_path, ["agent.scorer.precision=auto"]) == PINS["polonet"]
+
+
+def test_polonet_bf16_decisions_are_pinned(tmp_path):
+    from polo.learning.precision import bf16_supported
+
+    if not bf16_supported("cpu"):
+        pytest.skip("this CPU has no native bf16 (AVX-512 BF16 / AMX): bf16 is emulated here")
+    assert _pinned_run("polonet", tmp_path, ["agent.scorer.precision=bf16"]) == BF16_PIN

@@ -28,7 +28,7 @@ import numpy as np
 from polo.errors import ConfigError, DataFileError
 from polo.metrics.episode import mean_ci95
 from polo.metrics.paired import PairedDiff, paired_difference, wilson
-from polo.provenance import digest, display_path, strip_config
+from polo.provenance import digest, display_path, record_precision, strip_config
 from polo.results import read_jsonl, write_text_atomic
 
 # (record key, column title, scale, decimals): the paper's columns
@@ -298,8 +298,14 @@ def build_table(sweep_dir: str | Path, *, exclude: str | Path | None = None,
             cfg = dict(run.config or {})
             if not with_beta:
                 cfg.pop("agent.beta", None)
+            # the arithmetic the agent decided in sets rows apart like a config key: episodes
+            # of a bf16 machine never merge with fp32 ones (polo.provenance.record_precision)
+            prec = record_precision(rec)
             variant = (digest(cfg, 12) if run.config is not None
                        else str(rec.get("config_hash") or ""))
+            if prec != "fp32":
+                variant = f"{variant}-{prec}"
+            cfg["precision"] = prec
             row = rows.setdefault((*key, variant), Row(*key, variant=variant, config=cfg))
             ids = seen.setdefault((*key, variant), set())
             rel = str(run.path.relative_to(sweep_dir)) or "."
@@ -338,12 +344,18 @@ def build_table(sweep_dir: str | Path, *, exclude: str | Path | None = None,
 
 def _label_variants(rows: list[Row]) -> None:
     """Rows sharing (agent, beta, detector, split) get a label of the config keys whose values
-    differ between them (``agent.lambda_=0.2, runner.max_steps=300``)."""
+    differ between them (``agent.lambda_=0.2, runner.max_steps=300``). A row that decided in
+    another precision than fp32 always says so (``precision=bf16``), alone or not: fp32 is the
+    protocol every CPU reproduces, so only fp32 rows stand for the paper's rows (records written
+    before the precision was recorded, ``unrecorded``, are labelled only beside other rows)."""
     groups: dict[RowKey, list[Row]] = {}
     for r in rows:
         groups.setdefault(r.key, []).append(r)
     for group in groups.values():
         if len(group) < 2:
+            prec = group[0].config.get("precision", "fp32")
+            if prec not in ("fp32", "unrecorded"):
+                group[0].label = f"precision={prec}"
             continue
         keys = sorted({k for r in group for k in r.config})
         differ = [k for k in keys if len({json.dumps(r.config.get(k), default=str)
