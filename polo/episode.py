@@ -10,6 +10,7 @@ import time
 import zlib
 
 from polo.metrics.episode import is_success, per_distance, spl
+from polo.metrics.search import search_metrics, stop_reason
 from polo.types import Action, Agent, Detector, EpisodeSpec, Mapper, Percept, Recorder, Task
 
 
@@ -29,9 +30,12 @@ def run_episode(
     recorder: Recorder | None = None,
     max_steps: int | None = None,
     seed: int = 0,
+    hooks: tuple = (),
 ) -> dict:
     """Run ``agent`` on ``episode`` until STOP or ``max_steps``; return the episode's metrics.
-    ``checked_distance`` is the coverage metrics' (``runner.checked_distance``)."""
+    ``checked_distance`` is the coverage metrics' (``runner.checked_distance``). ``hooks``
+    (:class:`polo.types.EpisodeHook`) observe every step; the fields their ``end`` returns join
+    the record."""
     from polo.metrics.coverage import CoverageTracker
 
     t0 = time.perf_counter()
@@ -58,6 +62,8 @@ def run_episode(
     if getattr(agent, "needs_truth", False):  # the oracle, and only the oracle
         agent.set_truth(truth)
     coverage = CoverageTracker(truth=truth, camera=camera, checked_distance=checked_distance)
+    for h in hooks:
+        h.start(episode, agent, mapper if uses_maps else None)
     if recorder is not None:
         recorder.start_episode(episode, sim.house, truth)
 
@@ -66,6 +72,7 @@ def run_episode(
     path_length = 0.0
     collisions = 0
     called_stop = False
+    reason = None
     steps = 0
     while steps < limit:
         detection = detector(obs)
@@ -74,6 +81,8 @@ def run_episode(
         coverage.update(obs)
         percept = Percept(obs=obs, detection=detection, maps=mapper if uses_maps else None)
         action = Action(agent.act(percept))
+        for h in hooks:
+            h.step(steps, percept, action, getattr(agent, "last_info", None))
         if recorder is not None:
             recorder.log_step(
                 steps,
@@ -89,6 +98,8 @@ def run_episode(
         steps += 1
         if action == Action.STOP:
             called_stop = True
+            info = getattr(agent, "last_info", None)
+            reason = stop_reason(getattr(info, "mode", None))
             break
         prev = obs.pose
         obs = sim.step(action)
@@ -115,6 +126,7 @@ def run_episode(
         "shortest_path": episode.shortest_path,
         "steps": steps,
         "called_stop": called_stop,
+        "stop_reason": reason,
         "collisions": collisions,
         "explored_area": coverage.explored_area,
         "checked_area": coverage.checked_area,
@@ -125,6 +137,9 @@ def run_episode(
         "reset_time_s": t_loop - t0,
         "steps_per_s": steps / loop if loop > 0 else float("nan"),  # the loop, without reset
     }
+    result.update(search_metrics(result))  # outcome, stall, explored area at fixed steps
+    for h in hooks:
+        result.update(h.end(result))
     if recorder is not None:
         path = recorder.end_episode(result)
         if path:

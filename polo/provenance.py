@@ -44,7 +44,7 @@ def code_version() -> str:
 # config keys that may change between a run and its resumption (they do not change results)
 RESUMABLE_KEYS = ("runner.episodes", "runner.progress", "runner.num_workers", "runner.output_dir",
                   "runner.recorder", "runner.logger", "runner.accept_code_change", "recorder",
-                  "logger", "objective", "runner.seed_records")
+                  "logger", "objective", "runner.seed_records", "runner.trace")
 
 
 def strip_config(cfg: dict) -> dict:

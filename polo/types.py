@@ -388,6 +388,9 @@ class AgentInfo:
     path_xy: np.ndarray | None = None  # (K, 2) planned waypoints, world metres
     score_map: np.ndarray | None = None  # [Y, X] current score heat map (e.g. POLo scores)
     score_grid: GridSpec2D | None = None  # placement of score_map
+    # set only on the step a new exploration goal was chosen: how (``full`` / ``lazy`` scoring,
+    # ``fallback``, ``frontier``), its goal, path cost (m) and, for scorers, its sums and score
+    selection: dict | None = None
 
 
 @runtime_checkable
@@ -404,6 +407,16 @@ class Recorder(Protocol):
         metrics: dict[str, float],
     ) -> None: ...
     def end_episode(self, result: dict) -> str | None: ...
+
+
+@runtime_checkable
+class EpisodeHook(Protocol):
+    """Observes one episode of :func:`polo.episode.run_episode` (traces, stall detectors); it
+    never changes what happens. ``end`` returns fields to add to the episode's record."""
+
+    def start(self, episode: EpisodeSpec, agent: Agent, mapper: Mapper | None) -> None: ...
+    def step(self, step: int, percept: Percept, action: Action, info: AgentInfo | None) -> None: ...
+    def end(self, result: dict) -> dict: ...
 
 
 @runtime_checkable

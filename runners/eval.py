@@ -29,6 +29,7 @@ from tqdm.auto import tqdm
 from polo.episode import run_episode
 from polo.errors import ConfigError, PoloError, check_choice, check_int, check_range
 from polo.metrics.episode import METRIC_KEYS, aggregate
+from polo.metrics.search import summarise as search_summary
 from polo.provenance import (
     code_version,
     config_hash,
@@ -40,6 +41,7 @@ from polo.provenance import (
 )
 from polo.results import append_jsonl, jsonable, read_jsonl, read_records, write_text_atomic
 from polo.scoring.polo import check_delta_above_prior
+from polo.trace import TraceHook
 
 log = logging.getLogger(__name__)
 
@@ -105,6 +107,8 @@ class EvalRunner:
             ``config_hash``) and of this run's episodes are copied in, then the run resumes as
             from its own records (so other code is refused unless ``accept_code_change``). A
             missing file starts the run from scratch.
+        trace: write a step trace of every episode run (``<run dir>/traces/``,
+            :mod:`polo.trace`); it changes no result.
     """
 
     def __init__(
@@ -128,6 +132,7 @@ class EvalRunner:
         seed: int,
         accept_code_change: bool,
         seed_records: str | None,
+        trace: bool = False,
         config: dict | None = None,
     ):
         check_choice("runner.split", split, ("train", "val", "test"))
@@ -156,6 +161,7 @@ class EvalRunner:
         self.seed = seed
         self.accept_code_change = bool(accept_code_change)
         self.seed_records = None if seed_records in (None, "") else Path(seed_records)
+        self.trace = bool(trace)
         self._lock: RunDirLock | None = None
 
     # -- files -------------------------------------------------------------------------------
@@ -262,12 +268,13 @@ class EvalRunner:
             bar = tqdm(todo, desc=f"eval {self.labels.get('agent', '')}", unit="ep",
                        disable=not self.progress, dynamic_ncols=True)
             results = [r for r in done if r["episode_id"] in wanted]
+            hooks = (TraceHook(self.output_dir / "traces"),) if self.trace else ()
             for ep in bar:
                 t0 = time.time()
                 res = run_episode(
                     sim=self.sim, detector=self.detector, mapper=self.mapper, agent=self.agent,
                     episode=ep, recorder=self.recorder, max_steps=self.max_steps,
-                    checked_distance=self.checked_distance, seed=self.seed,
+                    checked_distance=self.checked_distance, seed=self.seed, hooks=hooks,
                 )
                 record = {**self.labels, "uses_beta": self.agent.uses_beta, **res,
                           "code_version": code_version(),
@@ -323,6 +330,9 @@ class EvalRunner:
             "shard": self.shard,
             "num_shards": self.num_shards,
             "metrics": agg,
+            # outcomes (success / wrong STOP / gave up / timeout), stalls, explored area at steps
+            # 250 / 500 / 1000, success by goal distance (polo.metrics.search)
+            "search": search_summary(results),
             # convenience: plain means at top level
             **{k: agg[k]["mean"] for k in METRIC_KEYS},
             "code_version": code_version(),

@@ -16,6 +16,7 @@ checked_distance: 1.5  # m, CP/D: a promising cell is checked once seen within t
 progress: true      # tqdm progress bar
 accept_code_change: false  # true: resume a run dir whose episodes came from other code
 seed_records: null  # records (.jsonl[.gz]) an empty run dir starts from (this config's episodes only)
+trace: false        # true: a step trace per episode in <run dir>/traces/ (goal selections, realised gain)
 seed: ${seed}
 labels:
   agent: ${agent.name}

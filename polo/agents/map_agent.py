@@ -116,6 +116,7 @@ class MapAgent:
         self._bad_goals: list[np.ndarray] = []
         self._progress = (math.inf, 0, None)  # (best goal field, steps since, where)
         self._blocked_passages = 0
+        self._selection: dict | None = None  # how the last goal was chosen (AgentInfo.selection)
 
     # ---------------------------------------------------------------- helpers -----------------
     def _planning_map(self, maps: MapView, pose: Pose, extra=None) -> PlanningMap:
@@ -191,6 +192,7 @@ class MapAgent:
             pmap, field = self._field(maps, pose, key, self._goal, radius)
             here = self._field_at(pmap, field, pose)
             need_new = not np.isfinite(here) or self._no_progress(here, pose, pmap, field)
+        selection = None
         if need_new:
             pmap = self._planning_map(maps, pose)
             from_robot = self.planner.distance_field(pmap, self._robot_cell(pmap, pose))
@@ -208,6 +210,11 @@ class MapAgent:
                 return Action.TURN_LEFT
             self._idle = 0
             self._goal = np.asarray(goal, dtype=float)
+            selection = {"goal": [round(float(goal[0]), 3), round(float(goal[1]), 3)],
+                         "path_cost": round(self._field_at(pmap, from_robot, Pose(
+                             float(goal[0]), float(goal[1]), 0.0)), 3),
+                         **(self._selection or {"kind": "frontier"})}
+            self._selection = None
             self._progress = (math.inf, 0, None)
             key = ("explore", float(self._goal[0]), float(self._goal[1]))
             pmap, field = self._field(maps, pose, key, self._goal, radius, pmap=pmap)
@@ -217,6 +224,7 @@ class MapAgent:
             action = Action.TURN_LEFT
         self.last_info = AgentInfo(mode="explore", goal_xy=(self._goal[0], self._goal[1])
                                    if self._goal is not None else None, path_xy=self._path,
+                                   selection=selection if need_new else None,
                                    **self._info_extra)
         return action
 
@@ -351,6 +359,7 @@ class ScorerAgent(MapAgent):
         # stale score left, within a budget of a quarter of them (else a full scoring follows)
         budget = max(self.lazy_rescore, len(order) // 4)
         best_score, best_cell, done = -np.inf, None, 0
+        best_sums = (math.nan, math.nan)
         while done < min(budget, len(order)):
             top = order[done: done + self.lazy_rescore]
             done += len(top)
@@ -360,12 +369,15 @@ class ScorerAgent(MapAgent):
             if np.isfinite(scores).any() and np.nanmax(scores) > best_score:
                 k = int(np.nanargmax(scores))
                 best_score, best_cell = float(scores[k]), cells[top[k]]
+                best_sums = (float(e[k]), float(x[k]))
             if done >= len(order) or best_score >= stale[order[done]]:
                 break
         else:
             return None
         if best_cell is None or best_score <= 0:
             return None
+        self._selection = {"kind": "lazy", "explore": best_sums[0], "exploit": best_sums[1],
+                           "score": best_score, "candidates": int(done)}
         bx, by = g.cell_to_world(best_cell[0], best_cell[1])
         return float(bx), float(by)
 
@@ -411,14 +423,19 @@ class ScorerAgent(MapAgent):
         heat = np.full(g.shape, np.nan, dtype=np.float32)
         heat[cand[:, 0], cand[:, 1]] = scores
         self._info_extra = {"score_map": heat, "score_grid": g}
+        kind = "full"
         if not np.isfinite(scores).any() or np.nanmax(scores) <= 0:
             # nothing left to gain: head for the farthest reachable explored cell
             best = int(np.argmax(path_cost))
+            kind = "fallback"
         else:
             best = int(np.nanargmax(scores))
             if current >= 0 and best != current and np.isfinite(scores[current]) and \
                     scores[best] < (1.0 + self.switch_margin) * scores[current]:
                 best = current
+        self._selection = {"kind": kind, "explore": float(explore[best]),
+                           "exploit": float(exploit[best]), "score": float(scores[best]),
+                           "candidates": int(len(cand)), "kept": bool(best == current)}
         bx, by = g.cell_to_world(cand[best, 0], cand[best, 1])
         return float(bx), float(by)
 

@@ -28,6 +28,9 @@ import numpy as np
 from polo.errors import ConfigError, DataFileError
 from polo.metrics.episode import mean_ci95
 from polo.metrics.paired import PairedDiff, paired_difference, wilson
+from polo.metrics.search import CSV_FIELDS as OUTCOME_CSV_FIELDS
+from polo.metrics.search import csv_fields as outcome_csv
+from polo.metrics.search import outcomes_markdown
 from polo.provenance import digest, display_path, record_precision, strip_config
 from polo.results import read_jsonl, write_text_atomic
 
@@ -597,6 +600,7 @@ def to_markdown(table: Table, paper: dict | None = None, order: list[str] | None
              "", *_authors_section(rows, paper)]
     if rows:
         lines += _means_section(rows, paper)
+        lines += outcomes_markdown(rows, lambda r: row_name(paper, r))
     gaps = detector_gaps(table, paper)
     if gaps:
         lines += ["", "## Ground-truth vs noisy perception", "",
@@ -649,7 +653,8 @@ def to_csv(table: Table, paper: dict | None = None, order: list[str] | None = No
         fields += [f"{k}_mean", f"{k}_ci95"]
     # the authors' aggregates (SPL over all episodes is spl_mean)
     fields += ["success_wilson_lo", "success_wilson_hi"] + [f"{k}_sum_ratio" for k in RATIOS]
-    fields += [f"paper_{k}" for k, _, _, _ in COLUMNS] + ["duplicates", "run_dirs"]
+    fields += [f"paper_{k}" for k, _, _, _ in COLUMNS] + OUTCOME_CSV_FIELDS
+    fields += ["duplicates", "run_dirs"]
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=fields, lineterminator="\n")
     w.writeheader()
@@ -663,7 +668,7 @@ def to_csv(table: Table, paper: dict | None = None, order: list[str] | None = No
                "beta": "" if r.beta is None else f"{r.beta:g}", "detector": r.detector,
                "split": r.split, "episodes": len(r.episodes),
                "status": r.status, "variant": r.label, "duplicates": r.duplicates,
-               "run_dirs": ";".join(r.run_dirs)}
+               "run_dirs": ";".join(r.run_dirs), **outcome_csv(r.episodes)}
         for k, _, s, _ in COLUMNS:
             m, h = r.metric(k, s)
             rec[f"{k}_mean"], rec[f"{k}_ci95"] = num(m), num(h)
