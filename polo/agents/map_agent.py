@@ -44,6 +44,9 @@ class MapAgent:
             path one step beyond the closest point the robot reached, so that the planner stops
             routing every later goal through a gap the follower cannot take (False: today's
             protocol, the goal alone is dropped).
+        look_around: ``none`` (today's protocol: turn only before giving up), ``start`` (a full
+            turn in place at the start) or ``goals`` (at the start and on reaching each goal), as
+            the authors' agent looks around.
     """
 
     uses_maps = True
@@ -67,6 +70,7 @@ class MapAgent:
         progress_distance: float = 0.2,
         bad_goal_radius: float = 1.0,
         block_stalled_passage: bool = False,
+        look_around: str = "none",
     ):
         check_range("agent.replan_every", replan_every, 1)
         check_range("agent.p_stop", p_stop, 0, 1, lo_open=True)
@@ -93,6 +97,11 @@ class MapAgent:
         self.progress_distance = progress_distance
         self.bad_goal_radius = bad_goal_radius
         self.block_stalled_passage = bool(block_stalled_passage)
+        from polo.errors import check_choice
+
+        check_choice("agent.look_around", look_around, ("none", "start", "goals"))
+        self.look_around = look_around
+        self._full_turn = int(round(360.0 / turn_deg))
         self._rng = np.random.default_rng(seed)
         self.last_info: AgentInfo | None = None
 
@@ -117,6 +126,7 @@ class MapAgent:
         self._progress = (math.inf, 0, None)  # (best goal field, steps since, where)
         self._blocked_passages = 0
         self._selection: dict | None = None  # how the last goal was chosen (AgentInfo.selection)
+        self._look = self._full_turn if self.look_around != "none" else 0  # turns left to make
 
     # ---------------------------------------------------------------- helpers -----------------
     def _planning_map(self, maps: MapView, pose: Pose, extra=None) -> PlanningMap:
@@ -180,7 +190,20 @@ class MapAgent:
                 return action
             self._rejected.append(target)  # cannot get there (yet): keep exploring
 
-        # 2. explore toward the current goal; re-select every K steps or when reached/blocked
+        # 2. look around (a full turn in place) where the protocol says so
+        if self._look > 0:
+            self._look -= 1
+            self.last_info = AgentInfo(mode="look_around", **self._info_extra)
+            return Action.TURN_LEFT
+        reached = (self._goal is not None and
+                   math.hypot(self._goal[0] - pose.x, self._goal[1] - pose.y) <= self.goal_reached)
+        if reached and self.look_around == "goals":
+            self._goal = None
+            self._look = self._full_turn - 1
+            self.last_info = AgentInfo(mode="look_around", **self._info_extra)
+            return Action.TURN_LEFT
+
+        # 3. explore toward the current goal; re-select every K steps or when reached/blocked
         need_new = (
             self._goal is None
             or self._t - self._goal_t >= self.replan_every

@@ -136,6 +136,7 @@ class Voxel3DMapper:
         carve_spacing: float,
         goal_support_px: int,
         likelihood,
+        checked_for_good: float | None = None,
     ):
         k = "mapper."
         check_range(k + "voxel_size", voxel_size, 0.005, 1.0)
@@ -186,6 +187,12 @@ class Voxel3DMapper:
         self.p0 = float(p0)
         self.l0 = float(logit(p0))
         self.dl_min = float(logit(p_min)) - self.l0
+        # a surface seen from within this distance (m) without a goal detection is checked for
+        # good: its probability stays at p_min whatever later, farther frames say (None: today's
+        # model, where two far frames can raise a checked receptacle top above delta again)
+        if checked_for_good is not None:
+            check_range(k + "checked_for_good", checked_for_good, 0, lo_open=True)
+        self.checked_for_good = None if checked_for_good is None else float(checked_for_good)
         self.dl_max = float(logit(p_max)) - self.l0
         self.dl_cap = float(logit(min(no_goal_cap, 1 - 1e-12))) - self.l0
         self.goal_evidence = float(goal_evidence)
@@ -226,6 +233,7 @@ class Voxel3DMapper:
         self._dirty = np.zeros((self.ny, self.nx), np.bool_)
         self._colmax = np.full((self.ny, self.nx), -np.inf, np.float32)
         self._colarg = np.full((self.ny, self.nx), -1, np.int16)
+        self._checked = np.zeros(self.nz * self.ny * self.nx, np.bool_)  # checked_for_good flags
         self._bbox = np.array([self.ny, -1, self.nx, -1], np.int64)
         self._camera = camera
         self.task = task
@@ -362,6 +370,17 @@ class Voxel3DMapper:
             self.ny,
             self.nx,
         )
+        if self.checked_for_good is not None:
+            self._keep_checked(vox, dd, no_goal)
+
+    def _keep_checked(self, vox: np.ndarray, dist: np.ndarray, no_goal: np.ndarray) -> None:
+        """``checked_for_good``: flag the voxels hit from within the distance without a goal
+        detection, un-flag those with one, and hold every flagged voxel hit this frame at p_min."""
+        close = no_goal & (dist <= self.checked_for_good)
+        self._checked[vox[close]] = True
+        self._checked[vox[~no_goal]] = False
+        held = vox[self._checked[vox]]
+        self._dprob.reshape(-1)[held] = np.float32(self.dl_min)
 
     # ------------------------------------------------------------------ voxel queries
     def state(self) -> np.ndarray:

@@ -136,6 +136,10 @@ class PoloScorer:
         backend: "numba" (CPU kernel) or "torch" (vectorised, runs on ``device``).
         device: torch device for the torch backend.
         torch_chunk: candidates per torch batch (memory ~ 10 MB x n_azimuth / 64 per candidate).
+        elevation_deg: None (today's protocol: a panoramic camera seeing every elevation from -90
+            to +90 degrees) or ``[lowest, highest]``: only the elevations the robot's camera can
+            cover (``[-57.1, -2.9]`` for the 30 degree tilt and 54 degree vertical field of view),
+            so voxels the camera never observes (above it) count in no candidate's sums.
     """
 
     uses_beta = True  # exploitation sum: p >= delta voxels
@@ -152,8 +156,20 @@ class PoloScorer:
         backend: str,
         device: str,
         torch_chunk: int,
+        elevation_deg: list[float] | None = None,
     ) -> None:
         check_range("scorer.delta", delta, 0, 1)
+        if elevation_deg is not None:
+            try:
+                lo, hi = (float(v) for v in elevation_deg)
+            except (TypeError, ValueError):
+                raise ConfigError("scorer.elevation_deg", f"{elevation_deg!r} is not a [lowest, "
+                                  "highest] pair of degrees") from None
+            if not -90 <= lo < hi <= 90:
+                raise ConfigError("scorer.elevation_deg", f"{elevation_deg!r} must satisfy "
+                                  "-90 <= lowest < highest <= 90")
+            elevation_deg = (lo, hi)
+        self.elevation_deg = elevation_deg
         check_range("scorer.range_m", range_m, 0, lo_open=True)
         check_range("scorer.camera_height", camera_height, 0, lo_open=True)
         check_range("scorer.n_azimuth", n_azimuth, 4)
@@ -191,6 +207,7 @@ class PoloScorer:
             camera_height=self.camera_height,
             resolution=grid.grid.resolution,
             n_layers=grid.state.shape[0],
+            elevation_deg=self.elevation_deg,
         )
 
     def _prepare(self, grid: ScoringGrid) -> tuple[ScoringGrid, RaySet]:

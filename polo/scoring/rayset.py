@@ -106,15 +106,24 @@ def azimuth_directions(n_azimuth: int) -> np.ndarray:
 
 
 def elevation_slopes(
-    n_elevation: int, camera_height: float, range_cells: float, n_layers: int
+    n_elevation: int, camera_height: float, range_cells: float, n_layers: int,
+    elevation_deg: tuple[float, float] | None = None,
 ) -> np.ndarray:
-    """Slopes tan(phi_e), uniform in the warped angle u(phi) (module docstring)."""
+    """Slopes tan(phi_e), uniform in the warped angle u(phi) (module docstring), over every
+    elevation from -90 to +90 degrees, or only over ``elevation_deg`` = (lowest, highest), e.g. the
+    elevations the robot's tilted camera covers."""
     if not 1 <= n_elevation <= MAX_ELEVATIONS:
         raise ValueError(f"n_elevation must be in [1, {MAX_ELEVATIONS}], got {n_elevation}")
     hc, big_r, top = float(camera_height), float(range_cells), float(n_layers) - camera_height
     phi_hi = math.pi / 2 if top > 0 else 0.0
     eps = 1e-6
-    phi = np.linspace(-math.pi / 2 + eps, phi_hi - (eps if top > 0 else 0.0), 400_001)
+    lo, hi = -math.pi / 2 + eps, phi_hi - (eps if top > 0 else 0.0)
+    if elevation_deg is not None:
+        lo = max(lo, math.radians(float(elevation_deg[0])))
+        hi = min(hi, math.radians(float(elevation_deg[1])))
+        if not lo < hi:
+            raise ValueError(f"elevation range {elevation_deg} is empty inside the slab")
+    phi = np.linspace(lo, hi, 400_001)
     with np.errstate(divide="ignore"):
         cyl = big_r / np.cos(phi)
         down = hc / np.sin(-phi)
@@ -127,11 +136,13 @@ def elevation_slopes(
 
 @functools.lru_cache(maxsize=16)
 def _cached_rayset(
-    n_azimuth: int, n_elevation: int, range_cells: float, camera_height: float, n_layers: int
+    n_azimuth: int, n_elevation: int, range_cells: float, camera_height: float, n_layers: int,
+    elevation_deg: tuple[float, float] | None = None,
 ) -> RaySet:
     return RaySet(
         directions=azimuth_directions(n_azimuth),
-        slopes=elevation_slopes(n_elevation, camera_height, range_cells, n_layers),
+        slopes=elevation_slopes(n_elevation, camera_height, range_cells, n_layers,
+                                elevation_deg),
         camera_height=camera_height,
         range_cells=range_cells,
         n_layers=n_layers,
@@ -146,14 +157,17 @@ def make_rayset(
     camera_height: float,
     resolution: float,
     n_layers: int,
+    elevation_deg: tuple[float, float] | None = None,
 ) -> RaySet:
-    """The ray set for a grid of ``n_layers`` layers of ``resolution`` metres (cached)."""
+    """The ray set for a grid of ``n_layers`` layers of ``resolution`` metres (cached);
+    ``elevation_deg`` limits the elevations (:func:`elevation_slopes`)."""
     return _cached_rayset(
         int(n_azimuth),
         int(n_elevation),
         float(range_m) / resolution,
         float(camera_height) / resolution,
         int(n_layers),
+        None if elevation_deg is None else tuple(float(v) for v in elevation_deg),
     )
 
 
