@@ -1,0 +1,144 @@
+"""The search-protocol options measured against stalls (all off by default, today's protocol):
+agent.block_stalled_passage, agent.look_around, mapper.checked_for_good, scorer.elevation_deg."""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+import pytest
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from polo.errors import ConfigError  # noqa: E402
+from polo.testing import camera, compose_config, make  # noqa: E402
+from polo.testing.grids import synthetic_house_grid  # noqa: E402
+from polo.testing.scenes import BoxScene  # noqa: E402
+from polo.types import Action, Detection, Pose  # noqa: E402
+
+CAM = camera()
+
+
+# -- mapper.checked_for_good ----------------------------------------------------------------------
+def _table_top(m) -> tuple[np.ndarray, np.ndarray]:
+    """(object-probability log-odds, occupied mask) of the table top layer."""
+    g = m.grid3d
+    iz = int(0.72 / g.voxel_size)
+    ix0, ix1 = (int(math.floor((x - g.origin_x) / g.voxel_size)) for x in (1.05, 1.95))
+    iy0, iy1 = (int(math.floor((y - g.origin_y) / g.voxel_size)) for y in (-0.45, 0.45))
+    return (m.log_odds_prob[iz, iy0:iy1, ix0:ix1].copy(),
+            m.log_odds_occ[iz, iy0:iy1, ix0:ix1] > 0)
+
+
+def _look(m, scene, pose, frames, goal=False):
+    obs = scene.render(pose, CAM)
+    recp = (obs.instance_ids == 10).astype(np.float32)
+    for _ in range(frames):
+        m.update(obs, Detection(recp if goal else np.zeros_like(recp), recp))
+
+
+@pytest.mark.parametrize("for_good", [None, 2.5])
+def test_a_checked_table_top_stays_checked_only_with_checked_for_good(for_good):
+    scene = BoxScene().add((1.0, -0.5, 0.0), (2.0, 0.5, 0.75), 10)
+    near, far = Pose(0.3, 0.0, 0.0), Pose(-1.0, 0.0, 0.0)
+    m = make("mapper", extent_x=8.0, extent_y=8.0, checked_for_good=for_good)
+    m.reset(near, CAM, None)
+    _look(m, scene, near, 2)  # checked from close: below the prior
+    top, occ = _table_top(m)
+    checked = occ & (top < m.l0)
+    assert checked.sum() > 50
+    _look(m, scene, far, 3)  # seen again from 2-3 m, no goal
+    after, _ = _table_top(m)
+    if for_good is None:  # today's model: far frames raise it above the prior again
+        assert (after[checked] > m.l0).mean() > 0.4
+    else:
+        assert (after[checked] < m.l0).all()
+        _look(m, scene, near, 2, goal=True)  # a goal detection still counts
+        assert (_table_top(m)[0][checked] > m.l0).mean() > 0.5
+    with pytest.raises(ConfigError, match="checked_for_good"):
+        make("mapper", checked_for_good=0)
+
+
+# -- scorer.elevation_deg -----------------------------------------------------------------------
+def test_camera_elevations_count_fewer_voxels_and_bad_ranges_are_refused():
+    from polo.scoring.rayset import make_rayset
+
+    grid, nav = synthetic_house_grid(seed=1, size=96)
+    cand = np.argwhere(nav)[::97][:12]
+    full = make("scorer", ["+scorer=polo"])
+    cam = make("scorer", ["+scorer=polo"], elevation_deg=[-57.1, -2.9])
+    kw = dict(n_azimuth=full.n_azimuth, n_elevation=64, range_m=full.range_m,
+              camera_height=full.camera_height, resolution=grid.grid.resolution,
+              n_layers=grid.state.shape[0])
+    slopes = make_rayset(**kw, elevation_deg=(-57.1, -2.9)).slopes
+    assert len(slopes) == 64 and (slopes >= math.tan(math.radians(-57.11))).all()
+    assert (slopes <= math.tan(math.radians(-2.89))).all()
+    e_full, _ = full.sums(grid, cand)
+    e_cam, _ = cam.sums(grid, cand)
+    assert (e_cam <= e_full + 1e-6).all() and (e_cam < e_full).any()
+    for bad in ([-10, -20], [0], "x", [-100, 0]):
+        with pytest.raises(ConfigError, match="elevation_deg"):
+            make("scorer", ["+scorer=polo"], elevation_deg=bad)
+
+
+# -- agent.look_around ----------------------------------------------------------------------------
+def _episode(agent, overrides, steps):
+    from hydra.utils import instantiate
+
+    from polo.episode import run_episode
+
+    cfg = compose_config([f"agent={agent}", "detector=gt", *overrides])
+    sim = instantiate(cfg.sim)
+    ag = instantiate(cfg.agent)
+    modes = []
+
+    class Modes:
+        def start(self, *a):
+            pass
+
+        def step(self, step, percept, action, info):
+            modes.append((getattr(info, "mode", None), action))
+
+        def end(self, result):
+            return {}
+
+    r = run_episode(sim=sim, detector=instantiate(cfg.detector), mapper=instantiate(cfg.mapper),
+                    agent=ag, episode=sim.episodes("val", 1)[0], max_steps=steps,
+                    checked_distance=cfg.runner.checked_distance, hooks=(Modes(),))
+    return r, modes, ag
+
+
+def test_look_around_turns_a_full_circle_at_the_start_and_on_reached_goals():
+    _, modes, _ = _episode("fbe", ["+agent.look_around=start"], 14)
+    assert modes[:12] == [("look_around", Action.TURN_LEFT)] * 12
+    assert modes[12][0] != "look_around"
+    _, none, _ = _episode("fbe", [], 14)
+    assert all(m != "look_around" for m, _ in none)
+    _, goals, _ = _episode("fbe", ["+agent.look_around=goals"], 120)
+    runs = [len(list(g)) for k, g in __import__("itertools").groupby(m for m, _ in goals)
+            if k == "look_around"]
+    assert runs[0] == 12 and len(runs) >= 2 and all(r >= 11 for r in runs[1:])
+    with pytest.raises(ConfigError, match="look_around"):
+        make("agent", ["agent=fbe"], look_around="always")
+
+
+# -- agent.block_stalled_passage ------------------------------------------------------------------
+def test_the_watchdog_blocks_the_passage_beyond_the_closest_point_reached():
+    from polo.planning.planner import descend_path
+
+    ag = make("agent", ["agent=polo_r"], block_stalled_passage=True)
+    ag.reset(None, CAM)
+    # a straight corridor field: the goal at x = 3 m, the robot stuck at x = 1 m
+    from polo.types import GridSpec2D
+
+    g = GridSpec2D(origin_x=0.0, origin_y=0.0, resolution=0.1, ny=10, nx=40)
+    xx = (np.arange(40) + 0.5) * 0.1
+    field = np.tile(np.abs(3.05 - xx), (10, 1))
+    pmap = type("P", (), {"grid": g})()
+    path = descend_path(field, g, 1.0, 0.5)
+    assert len(path) > 5
+    ag._block_passage((1.0, 0.5), pmap, field)
+    assert ag._blocked_passages == 1 and len(ag._bumps) == 1
+    bx, by = ag._bumps[0]
+    assert ag.forward_step - 1e-9 <= bx - 1.0 <= ag.forward_step + 0.15 and abs(by - 0.5) < 0.3
