@@ -132,7 +132,7 @@ class EvalRunner:
         seed: int,
         accept_code_change: bool,
         seed_records: str | None,
-        trace: bool = False,
+        trace: bool,
         config: dict | None = None,
     ):
         check_choice("runner.split", split, ("train", "val", "test"))
