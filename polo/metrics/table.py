@@ -597,7 +597,13 @@ def to_markdown(table: Table, paper: dict | None = None, order: list[str] | None
     lines = ["# Results table", "",
              f"Sweep: `{display_path(table.sweep_dir)}`. Every row's episodes aggregated twice: "
              "as the paper's authors do, beside the paper's numbers, and as per-episode means.",
-             "", *_authors_section(rows, paper)]
+             ""]
+    if any(r.config.get("precision", "fp32") not in ("fp32", "unrecorded") for r in rows):
+        lines += ["Rows labelled `precision=bf16` decided in bf16 (an opt-in, native on AMX / "
+                  "AVX-512 BF16 CPUs) and are kept apart from fp32 rows, which every CPU "
+                  "reproduces (`scripts/verify_records.py`); only fp32 rows stand beside the "
+                  "paper's.", ""]
+    lines += _authors_section(rows, paper)
     if rows:
         lines += _means_section(rows, paper)
         lines += outcomes_markdown(rows, lambda r: row_name(paper, r))
