@@ -142,3 +142,43 @@ def test_the_watchdog_blocks_the_passage_beyond_the_closest_point_reached():
     assert ag._blocked_passages == 1 and len(ag._bumps) == 1
     bx, by = ag._bumps[0]
     assert ag.forward_step - 1e-9 <= bx - 1.0 <= ag.forward_step + 0.15 and abs(by - 0.5) < 0.3
+
+
+# -- the ablation's arms and table --------------------------------------------------------------
+@pytest.mark.parametrize("arm", ["baseline", "passage", "look", "checked", "elevation", "combined"])
+def test_every_ablation_arm_instantiates_and_labels_its_records(arm, tmp_path):
+    from hydra.utils import instantiate
+
+    agent = "polo_r" if arm == "elevation" else "polonet"
+    cfg = compose_config(["experiment=stall_ablation", f"+arm={arm}", f"agent={agent}"], tmp_path)
+    assert cfg.runner.labels.arm == arm and cfg.runner.split == "val"
+    ag = instantiate(cfg.agent)
+    mp = instantiate(cfg.mapper)
+    assert ag.block_stalled_passage == (arm in ("passage", "combined"))
+    assert ag.look_around == ("goals" if arm in ("look", "combined") else "none")
+    assert mp.checked_for_good == (2.5 if arm in ("checked", "combined") else None)
+    if arm == "elevation":
+        assert ag.scorer.elevation_deg == (-57.1, -2.9)
+
+
+def test_the_ablation_table_pairs_each_arm_with_the_baseline():
+    from polo.metrics.ablation import ablation_markdown, ablation_rows
+
+    def rec(eid, arm, success, curve):
+        return {"episode_id": eid, "agent": "polonet", "detector": "gt", "arm": arm,
+                "success": success, "called_stop": bool(success), "spl": 0.5 * success,
+                "explored_area": curve[-1], "path_length": 10.0, "explored_curve": curve}
+
+    stall, ok = [1.0] * 400, list(np.linspace(0, 50, 100))
+    recs = [rec(f"e{i}", "baseline", 0.0, stall) for i in range(6)]
+    recs += [rec(f"e{i}", "passage", 1.0, ok) for i in range(6)]
+    recs += [rec("e9", "passage", 1.0, ok)]  # not run by the baseline: not counted
+    rows = ablation_rows(recs)
+    base, arm = rows
+    assert base["arm"] == "baseline" and base["stalled"] == 6 and base["timeout"] == 6
+    assert arm["n"] == 6 and arm["success"] == 1.0 and arm["stalled"] == 0
+    assert arm["vs_success"].diff == 1.0 and arm["vs_success"].a_only == 6
+    assert arm["vs_success"].p_mcnemar == pytest.approx(2 * 0.5 ** 6)
+    assert arm["vs_stalled"].diff == -1.0
+    md = ablation_markdown(rows)
+    assert "| polonet | gt | passage | 6 | 100.0 | +100.0" in md

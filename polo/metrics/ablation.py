@@ -1,0 +1,91 @@
+"""The stall ablation's table: each search-protocol arm against the baseline arm, paired on the
+same episodes, per agent and detector (``experiment=stall_ablation``, docs/search.md).
+
+Records carry their arm (``runner.labels.arm``); rows are (agent, detector, arm). For every arm:
+episodes, success and its paired difference to the baseline (Newcombe 95% interval, exact McNemar
+p), stalled episodes and their paired difference, timeouts, SPL, E/D (ratio of sums) and the mean
+explored area at step 500.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+
+from polo.metrics.paired import paired_difference
+from polo.metrics.search import search_metrics
+
+ARM_ORDER = ("baseline", "passage", "look", "checked", "elevation", "combined")
+
+
+def _group(records: list[dict]) -> dict[tuple[str, str], dict[str, dict[str, dict]]]:
+    """(agent, detector) -> arm -> episode id -> record (the first of duplicates)."""
+    out: dict = defaultdict(lambda: defaultdict(dict))
+    for r in records:
+        arm = r.get("arm")
+        if arm is None:
+            continue
+        out[(str(r.get("agent")), str(r.get("detector")))][str(arm)].setdefault(
+            r["episode_id"], r)
+    return out
+
+
+def _arm_key(arm: str):
+    return (ARM_ORDER.index(arm) if arm in ARM_ORDER else len(ARM_ORDER), arm)
+
+
+def ablation_rows(records: list[dict], baseline: str = "baseline") -> list[dict]:
+    """One dict per (agent, detector, arm), on the episodes every arm of its group ran."""
+    rows = []
+    for (agent, det), arms in sorted(_group(records).items()):
+        common = set.intersection(*(set(a) for a in arms.values()))
+        base = arms.get(baseline)
+        for arm in sorted(arms, key=_arm_key):
+            recs = [arms[arm][e] for e in sorted(common)]
+            m = [search_metrics(r) for r in recs]
+            succ = {r["episode_id"]: float(r["success"]) for r in recs}
+            stall = {r["episode_id"]: float(x["stalled"]) for r, x in zip(recs, m, strict=True)}
+            row = {"agent": agent, "detector": det, "arm": arm, "n": len(recs),
+                   "success": sum(succ.values()) / max(len(recs), 1),
+                   "stalled": int(sum(stall.values())),
+                   "timeout": sum(x["outcome"] == "timeout" for x in m),
+                   "spl": sum(float(r["spl"]) for r in recs) / max(len(recs), 1),
+                   "e_d": (sum(float(r["explored_area"]) for r in recs)
+                           / max(sum(float(r["path_length"]) for r in recs), 1e-9)),
+                   "explored_at_500": sum(x["explored_at_500"] for x in m) / max(len(m), 1)}
+            if base is not None and arm != baseline:
+                b = [base[e] for e in sorted(common)]
+                row["vs_success"] = paired_difference(
+                    succ, {r["episode_id"]: float(r["success"]) for r in b})
+                row["vs_stalled"] = paired_difference(
+                    stall, {r["episode_id"]: float(search_metrics(r)["stalled"]) for r in b})
+            rows.append(row)
+    return rows
+
+
+def ablation_markdown(rows: list[dict], title: str = "Stall ablation") -> str:
+    lines = [f"# {title}", "",
+             "Each arm against the baseline arm (today's protocol) on the same episodes: success "
+             "and stalled episodes (a stretch of >= 300 steps gaining < 1 m² explored area), "
+             "paired differences with Newcombe 95% intervals and exact McNemar p; E/D is the "
+             "ratio of sums (m² per m).", "",
+             "| Agent | Detector | Arm | n | Success % | Δ success (pp) [95%] | p | Stalled | "
+             "Δ stalled (pp) | p | Timeouts | SPL | E/D | Explored @500 (m²) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+
+    def d(p):
+        if p is None:
+            return "-", "-"
+        if math.isnan(p.diff):
+            return "n/a", "n/a"
+        return (f"{100 * p.diff:+.1f} [{100 * p.lo:+.1f}, {100 * p.hi:+.1f}]",
+                f"{p.p_mcnemar:.3g}")
+
+    for r in rows:
+        ds, ps = d(r.get("vs_success"))
+        dt, pt = d(r.get("vs_stalled"))
+        lines.append(f"| {r['agent']} | {r['detector']} | {r['arm']} | {r['n']} | "
+                     f"{100 * r['success']:.1f} | {ds} | {ps} | {r['stalled']} | {dt} | {pt} | "
+                     f"{r['timeout']} | {r['spl']:.3f} | {r['e_d']:.2f} | "
+                     f"{r['explored_at_500']:.1f} |")
+    return "\n".join(lines) + "\n"

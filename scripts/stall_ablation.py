@@ -1,0 +1,50 @@
+"""The stall ablation's table from a sweep dir of ``experiment=stall_ablation`` runs (or a folder
+of published ``episodes_*.jsonl.gz``): each arm against the baseline, paired, per agent and
+detector. Writes ``ablation.md`` into the dir (or ``--out``) and prints it.
+
+    python scripts/stall_ablation.py multirun/stall_ablation
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def main(argv: list[str] | None = None) -> int:
+    from polo.errors import PoloError
+    from polo.metrics.ablation import ablation_markdown, ablation_rows
+    from polo.results import read_jsonl, read_records, write_text_atomic
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("sweep_dir", type=Path)
+    ap.add_argument("--out", type=Path, help="markdown file (default <sweep_dir>/ablation.md)")
+    args = ap.parse_args(argv)
+    if not args.sweep_dir.is_dir():
+        print(f"error: {args.sweep_dir}: no such directory", file=sys.stderr)
+        return 2
+    records = []
+    try:
+        for f in sorted(args.sweep_dir.rglob("episodes.jsonl")):
+            records += read_jsonl(f)[0]
+        for f in sorted(args.sweep_dir.glob("episodes*.jsonl.gz")):
+            records += read_records(f)
+    except PoloError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    rows = ablation_rows(records)
+    if not rows:
+        print(f"error: {args.sweep_dir}: no records with an arm (runner.labels.arm)",
+              file=sys.stderr)
+        return 2
+    md = ablation_markdown(rows)
+    out = args.out or args.sweep_dir / "ablation.md"
+    write_text_atomic(out, md)
+    print(md, end="")
+    print(f"written to {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
