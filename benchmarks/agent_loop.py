@@ -2,6 +2,8 @@
 
     python benchmarks/agent_loop.py [--agents fbe,polo_r,...] [--episodes 2] [--max-steps 300]
     python benchmarks/agent_loop.py --profile [--agents max_coverage] [--top 25]
+    python benchmarks/agent_loop.py --agents polo_r \
+        --peer '+agent.scorer.elevation_deg=[-57.1,-2.9]'   # also with these, same process
     python benchmarks/agent_loop.py --max-steps 0 --episodes 10 --project   # full val episodes
 
 ``--max-steps 0`` runs whole episodes (the simulator's 1,250-step budget) and reports mean
@@ -161,21 +163,22 @@ def project_table(agents: dict, episodes: int, cores: int) -> dict:
     return res
 
 
-def build(agent: str, detector: str, tmp: str):
+def build(agent: str, detector: str, tmp: str, overrides=()):
     from hydra.utils import instantiate
 
     from polo.testing import compose_config
 
-    cfg = compose_config([f"agent={agent}", f"detector={detector}"], tmp)
+    cfg = compose_config([f"agent={agent}", f"detector={detector}", *overrides], tmp)
     return (instantiate(cfg.sim), instantiate(cfg.detector), instantiate(cfg.mapper),
             instantiate(cfg.agent), float(cfg.runner.checked_distance))
 
 
-def measure_agent(name: str, args, tmp: str) -> dict:
+def measure_agent(name: str, args, tmp: str, overrides=()) -> dict:
     """Steps/s and ms per step by component (wall and CPU) of ``name`` on the val episodes."""
     from polo.episode import run_episode
 
-    sim, det, mapper, agent, checked = build(name, args.detector, tmp)
+    sim, det, mapper, agent, checked = build(name, args.detector, tmp,
+                                             [*args.overrides, *overrides])
     eps = sim.episodes("val", args.episodes + 1)
     # warm-up episode: numba caches, house compile, first GL context
     run_episode(sim=sim, detector=det, mapper=mapper, agent=agent, episode=eps[-1], max_steps=20,
@@ -250,12 +253,24 @@ def measure(args) -> dict:
     out: dict = {"benchmark": "agent_loop", "threads": int(THREADS), "cores": os.cpu_count(),
                  "episodes": args.episodes, "max_steps": args.max_steps,
                  "ovmm_baseline_steps_per_s": OVMM_BASELINE_STEPS_PER_S, "agents": {}}
+    out["overrides"], out["peer"] = list(args.overrides), args.peer
     with tempfile.TemporaryDirectory() as tmp:
         for name in args.agents.split(","):
             row = measure_agent(name, args, tmp)
             if "profile" in row:
                 out.setdefault("profile", {})[name] = row.pop("profile")
             out["agents"][name] = row
+            if args.peer:  # the same agent with the peer's overrides, in this process
+                peer = measure_agent(f"{name}", args, tmp, args.peer)
+                peer.pop("profile", None)
+                peer["steps_per_s_ratio_vs_plain"] = round(
+                    peer["steps_per_s"] / max(row["steps_per_s"], 1e-9), 3)
+                peer["cpu_act_ms_ratio_vs_plain"] = round(
+                    peer["cpu_ms_per_step"]["act"] / max(row["cpu_ms_per_step"]["act"], 1e-9), 3)
+                out["agents"][f"{name}+peer"] = peer
+                print(f"{'':>14}  with {' '.join(args.peer)}: steps/s x"
+                      f"{peer['steps_per_s_ratio_vs_plain']}, act CPU x"
+                      f"{peer['cpu_act_ms_ratio_vs_plain']}", flush=True)
     if args.project:
         out["projection"] = project_table(out["agents"], args.table_episodes, args.cores)
     out["load_avg_1min"] = load_avg()
@@ -359,6 +374,12 @@ def main() -> None:
                     help="also run the same measurement on git revision REV (checked out beside "
                          "this tree) and print old vs new with ratios and an episode check")
     ap.add_argument("--json-out", type=Path, help="also write the JSON result to this file")
+    ap.add_argument("--overrides", nargs="*", default=[],
+                    help="Hydra overrides for every agent (e.g. +agent.look_around=goals)")
+    ap.add_argument("--peer", nargs="*", default=None,
+                    help="also measure each agent with these extra overrides in the same "
+                         "process and print the ratio (e.g. "
+                         "'+agent.scorer.elevation_deg=[-57.1,-2.9]')")
     args = ap.parse_args()
     if args.episodes < 1:
         ap.error("--episodes must be at least 1")
