@@ -145,7 +145,8 @@ def test_the_watchdog_blocks_the_passage_beyond_the_closest_point_reached():
 
 
 # -- the ablation's arms and table --------------------------------------------------------------
-@pytest.mark.parametrize("arm", ["baseline", "passage", "look", "checked", "elevation", "combined"])
+@pytest.mark.parametrize("arm", ["baseline", "passage", "look", "checked", "elevation", "wide",
+                                 "replan", "combined"])
 def test_every_ablation_arm_instantiates_and_labels_its_records(arm, tmp_path):
     from hydra.utils import instantiate
 
@@ -159,6 +160,8 @@ def test_every_ablation_arm_instantiates_and_labels_its_records(arm, tmp_path):
     assert mp.checked_for_good == (2.5 if arm in ("checked", "combined") else None)
     if arm == "elevation":
         assert ag.scorer.elevation_deg == (-57.1, -2.9)
+    assert ag.grid_size == (384 if arm == "wide" else 192)
+    assert ag.replan_every == (150 if arm == "replan" else 30)
 
 
 def test_the_ablation_table_pairs_each_arm_with_the_baseline():

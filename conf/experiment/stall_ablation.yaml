@@ -13,7 +13,7 @@ hydra:
     dir: multirun/stall_ablation
   sweeper:
     params:
-      +arm: baseline,passage,look,checked,elevation,combined
+      +arm: baseline,passage,look,checked,elevation,wide,replan,combined
   job:
     config:
       override_dirname:

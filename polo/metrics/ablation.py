@@ -15,7 +15,7 @@ from collections import defaultdict
 from polo.metrics.paired import paired_difference
 from polo.metrics.search import search_metrics
 
-ARM_ORDER = ("baseline", "passage", "look", "checked", "elevation", "combined")
+ARM_ORDER = ("baseline", "passage", "look", "checked", "elevation", "wide", "replan", "combined")
 
 
 def _group(records: list[dict]) -> dict[tuple[str, str], dict[str, dict[str, dict]]]:
