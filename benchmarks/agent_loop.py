@@ -3,7 +3,7 @@
     python benchmarks/agent_loop.py [--agents fbe,polo_r,...] [--episodes 2] [--max-steps 300]
     python benchmarks/agent_loop.py --profile [--agents max_coverage] [--top 25]
     python benchmarks/agent_loop.py --agents polo_r \
-        --peer '+agent.scorer.elevation_deg=[-57.1,-2.9]'   # also with these, same process
+        --peer 'agent.scorer.elevation_deg=[-57.1,-2.9]'   # also with these, same process
     python benchmarks/agent_loop.py --max-steps 0 --episodes 10 --project   # full val episodes
 
 ``--max-steps 0`` runs whole episodes (the simulator's 1,250-step budget) and reports mean
@@ -375,11 +375,11 @@ def main() -> None:
                          "this tree) and print old vs new with ratios and an episode check")
     ap.add_argument("--json-out", type=Path, help="also write the JSON result to this file")
     ap.add_argument("--overrides", nargs="*", default=[],
-                    help="Hydra overrides for every agent (e.g. +agent.look_around=goals)")
+                    help="Hydra overrides for every agent (e.g. agent.look_around=goals)")
     ap.add_argument("--peer", nargs="*", default=None,
                     help="also measure each agent with these extra overrides in the same "
                          "process and print the ratio (e.g. "
-                         "'+agent.scorer.elevation_deg=[-57.1,-2.9]')")
+                         "'agent.scorer.elevation_deg=[-57.1,-2.9]')")
     args = ap.parse_args()
     if args.episodes < 1:
         ap.error("--episodes must be at least 1")

@@ -47,17 +47,36 @@ RESUMABLE_KEYS = ("runner.episodes", "runner.progress", "runner.num_workers", "r
                   "logger", "objective", "runner.seed_records", "runner.trace")
 
 
+# options added after results were published, at the value that keeps the earlier behaviour:
+# at that value a key is left out of a run's identity, so the configs of those results (which
+# lack the key) and today's hash alike; set to anything else it counts (docs/search.md)
+NEUTRAL_KEYS = {
+    "agent.block_stalled_passage": False,
+    "agent.look_around": "none",
+    "agent.scorer.elevation_deg": None,
+    "mapper.checked_for_good": None,
+}
+
+
+def _pop(cfg: dict, key: str, only_if=None, check: bool = False) -> None:
+    node = cfg
+    parts = key.split(".")
+    for p in parts[:-1]:
+        node = node.get(p, {}) if isinstance(node, dict) else {}
+    if isinstance(node, dict) and parts[-1] in node:
+        if not check or node[parts[-1]] == only_if:
+            node.pop(parts[-1])
+
+
 def strip_config(cfg: dict) -> dict:
-    """A copy of a resolved config without the resumable keys and the ``hydra`` node: what
-    identifies the results a run dir holds."""
+    """A copy of a resolved config without the resumable keys, the :data:`NEUTRAL_KEYS` at their
+    neutral values and the ``hydra`` node: what identifies the results a run dir holds."""
     cfg = json.loads(json.dumps(cfg, default=str))
     for key in RESUMABLE_KEYS:
-        node = cfg
-        parts = key.split(".")
-        for p in parts[:-1]:
-            node = node.get(p, {}) if isinstance(node, dict) else {}
-        if isinstance(node, dict):
-            node.pop(parts[-1], None)
+        _pop(cfg, key)
+    for key, neutral in NEUTRAL_KEYS.items():
+        for where in (key, f"runner.{key}"):  # runners hold their components' nodes too
+            _pop(cfg, where, neutral, check=True)
     cfg.pop("hydra", None)
     return cfg
 

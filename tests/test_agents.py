@@ -21,7 +21,7 @@ AGENTS = ["fbe", "max_coverage", "max_prob", "polo_2d", "polo_r", "polo_exact", 
 # shuttles between two cells in front of it for the rest of the episode (a stall). With
 # agent.block_stalled_passage the watchdog blocks the gap, not only the goal; the option is off by
 # default until the stall ablation adopts it (docs/results/stall_ablation).
-EXTRA = {"polonet": ["+agent.block_stalled_passage=true"]}
+EXTRA = {"polonet": ["agent.block_stalled_passage=true"]}
 
 
 def build(agent, tmp_path, extra=()):

@@ -186,3 +186,41 @@ def test_verify_records_script_exits_by_its_verdict(tmp_path):
     (results / "episodes_x.jsonl.gz").write_bytes(gzip.compress(b"not json\n"))
     r = run("--rows", "x")
     assert r.returncode != 0 and "Traceback" not in r.stderr
+
+
+def test_options_at_their_neutral_value_are_not_part_of_a_runs_identity(tmp_path):
+    from omegaconf import OmegaConf
+
+    from polo.provenance import NEUTRAL_KEYS, config_hash, strip_config
+
+    cfg = OmegaConf.to_container(compose_config(["agent=polo_r"], tmp_path), resolve=True)
+    cfg.pop("hydra")
+    older = strip_config(cfg)  # as a config written before the options existed
+    assert "block_stalled_passage" not in older["agent"]
+    assert "checked_for_good" not in older["mapper"]
+    assert config_hash(cfg) == config_hash(older)
+    for key in NEUTRAL_KEYS:
+        node = cfg
+        *parents, leaf = key.split(".")
+        for p in parents:
+            node = node[p]
+        before = node[leaf]
+        node[leaf] = "on" if before in (None, False, "none") else None
+        assert config_hash(cfg) != config_hash(older), key
+        node[leaf] = before
+
+
+def test_committed_rows_still_have_their_configs_hash():
+    """Options added at their neutral values leave the published rows' identity alone."""
+    from omegaconf import OmegaConf
+
+    from polo.provenance import unsharded_config_hash
+    from polo.verify import compose_row
+
+    for row in ("fbe", "polo_r", "max_coverage"):
+        cfg = compose_row(row, ["experiment=paper_table"], [], Path("/tmp/unused"))
+        main = OmegaConf.masked_copy(cfg, [k for k in cfg if k != "hydra"])
+        mine = unsharded_config_hash(OmegaConf.to_container(main, resolve=True))
+        theirs = {r["config_hash"] for r in
+                  read_records(ROOT / "docs" / "results" / "test200" / f"episodes_{row}.jsonl.gz")}
+        assert theirs == {mine}, row

@@ -110,12 +110,12 @@ def _episode(agent, overrides, steps):
 
 
 def test_look_around_turns_a_full_circle_at_the_start_and_on_reached_goals():
-    _, modes, _ = _episode("fbe", ["+agent.look_around=start"], 14)
+    _, modes, _ = _episode("fbe", ["agent.look_around=start"], 14)
     assert modes[:12] == [("look_around", Action.TURN_LEFT)] * 12
     assert modes[12][0] != "look_around"
     _, none, _ = _episode("fbe", [], 14)
     assert all(m != "look_around" for m, _ in none)
-    _, goals, _ = _episode("fbe", ["+agent.look_around=goals"], 120)
+    _, goals, _ = _episode("fbe", ["agent.look_around=goals"], 120)
     runs = [len(list(g)) for k, g in __import__("itertools").groupby(m for m, _ in goals)
             if k == "look_around"]
     assert runs[0] == 12 and len(runs) >= 2 and all(r >= 11 for r in runs[1:])

@@ -5,5 +5,6 @@ checkpoint: null      # polonet-v1 file; null = the shipped polo/assets/polonet/
 device: cpu           # torch device (cpu | cuda | cuda:1 | mps)
 num_threads: 1        # torch intra-op threads (process-wide; null = torch default). 1: parallel
                       # eval jobs and a busy machine make OpenMP threads spin against each other
+elevation_deg: null   # must stay null: the network's ray set is its labels' (relabel + retrain to change)
 precision: fp32       # fp32: the same decisions on every CPU | bf16 (opt-in: ~3x faster where the CPU
                       # runs bf16 natively, other decisions) | auto (bf16 where native, else fp32)

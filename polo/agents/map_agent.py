@@ -69,8 +69,8 @@ class MapAgent:
         progress_steps: int = 15,
         progress_distance: float = 0.2,
         bad_goal_radius: float = 1.0,
-        block_stalled_passage: bool = False,
-        look_around: str = "none",
+        block_stalled_passage: bool,
+        look_around: str,
     ):
         check_range("agent.replan_every", replan_every, 1)
         check_range("agent.p_stop", p_stop, 0, 1, lo_open=True)

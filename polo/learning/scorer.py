@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from polo.errors import check_choice, check_range
+from polo.errors import ConfigError, check_choice, check_range
 from polo.learning.checkpoint import DEFAULT_CHECKPOINT, load_checkpoint
 from polo.learning.features import polonet_input
 from polo.learning.precision import autocast
@@ -29,14 +29,20 @@ class PoloNetScorer:
             is a process-wide torch setting.
         precision: ``auto`` (bf16 autocast where the device runs bf16 natively, else fp32),
             ``bf16`` or ``fp32`` (:mod:`polo.learning.precision`).
+        elevation_deg: must be None: the network's ray set is the one of its labels.
     """
 
     name = "polonet"
     uses_beta = True  # predicts both POLo sums
 
     def __init__(self, *, checkpoint: str | None, device: str, num_threads: int | None,
-                 precision: str):
+                 precision: str, elevation_deg: list[float] | None):
         check_choice("scorer.device", str(device).split(":")[0], ("cpu", "cuda", "mps"))
+        if elevation_deg is not None:
+            raise ConfigError("scorer.elevation_deg", "POLoNet predicts the sums of the exact "
+                              "score its labels were made with; to score over the camera's "
+                              "elevations, relabel (runner=datagen with scorer elevation_deg) "
+                              "and retrain")
         if num_threads is not None:
             check_range("scorer.num_threads", num_threads, 1)
             torch.set_num_threads(int(num_threads))

@@ -136,7 +136,7 @@ class Voxel3DMapper:
         carve_spacing: float,
         goal_support_px: int,
         likelihood,
-        checked_for_good: float | None = None,
+        checked_for_good: float | None,
     ):
         k = "mapper."
         check_range(k + "voxel_size", voxel_size, 0.005, 1.0)

@@ -43,6 +43,7 @@ class GainScorer(PoloScorer):
         backend: str,
         device: str,
         torch_chunk: int,
+        elevation_deg: list[float] | None,
     ) -> None:
         super().__init__(
             delta=0.5,
@@ -54,6 +55,7 @@ class GainScorer(PoloScorer):
             backend=backend,
             device=device,
             torch_chunk=torch_chunk,
+            elevation_deg=elevation_deg,
         )
 
     def sums(self, grid: ScoringGrid, candidates: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -156,7 +156,7 @@ class PoloScorer:
         backend: str,
         device: str,
         torch_chunk: int,
-        elevation_deg: list[float] | None = None,
+        elevation_deg: list[float] | None,
     ) -> None:
         check_range("scorer.delta", delta, 0, 1)
         if elevation_deg is not None:
@@ -335,6 +335,7 @@ class Polo2DScorer(PoloScorer):
             backend=backend,
             device=device,
             torch_chunk=torch_chunk,
+            elevation_deg=None,  # a planar cast
         )
 
     def rayset(self, grid: ScoringGrid) -> RaySet:
