@@ -20,6 +20,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("sweep_dir", type=Path)
     ap.add_argument("--out", type=Path, help="markdown file (default <sweep_dir>/ablation.md)")
+    ap.add_argument("--publish", type=Path, metavar="DIR",
+                    help="also write the records as DIR/episodes_<agent>_<detector>_<arm>.jsonl.gz "
+                         "(merged with what DIR holds) and the table as DIR/ablation.md")
     args = ap.parse_args(argv)
     if not args.sweep_dir.is_dir():
         print(f"error: {args.sweep_dir}: no such directory", file=sys.stderr)
@@ -33,6 +36,14 @@ def main(argv: list[str] | None = None) -> int:
     except PoloError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    if args.publish is not None:
+        from polo.metrics.ablation import publish
+
+        for path, n in publish(records, args.publish):
+            print(f"{path}: {n} episodes")
+        records = [r for f in sorted(args.publish.glob("episodes_*.jsonl.gz"))
+                   for r in read_records(f)]
+        args.out = args.out or args.publish / "ablation.md"
     rows = ablation_rows(records)
     if not rows:
         print(f"error: {args.sweep_dir}: no records with an arm (runner.labels.arm)",

@@ -185,3 +185,19 @@ def test_the_ablation_table_pairs_each_arm_with_the_baseline():
     assert arm["vs_stalled"].diff == -1.0
     md = ablation_markdown(rows)
     assert "| polonet | gt | passage | 6 | 100.0 | +100.0" in md
+
+
+def test_published_ablation_records_round_trip(tmp_path):
+    from polo.metrics.ablation import ablation_rows, publish
+    from polo.results import read_records
+
+    recs = [{"episode_id": f"e{i}", "agent": "fbe", "detector": "gt", "arm": arm,
+             "success": 1.0, "spl": 0.5, "explored_area": 5.0, "path_length": 2.0,
+             "explored_curve": [0.0, 5.0]} for i in range(3) for arm in ("baseline", "look")]
+    out = publish(recs, tmp_path)
+    assert sorted(n for _, n in out) == [3, 3]
+    back = [r for f in sorted(tmp_path.glob("episodes_*.jsonl.gz")) for r in read_records(f)]
+    assert ablation_rows(back) == ablation_rows(recs)
+    first = (tmp_path / "episodes_fbe_gt_look.jsonl.gz").read_bytes()
+    publish(recs, tmp_path)  # the same records again: the same bytes
+    assert (tmp_path / "episodes_fbe_gt_look.jsonl.gz").read_bytes() == first

@@ -89,3 +89,24 @@ def ablation_markdown(rows: list[dict], title: str = "Stall ablation") -> str:
                      f"{r['timeout']} | {r['spl']:.3f} | {r['e_d']:.2f} | "
                      f"{r['explored_at_500']:.1f} |")
     return "\n".join(lines) + "\n"
+
+
+def publish(records: list[dict], out_dir) -> list[tuple[str, int]]:
+    """Write ``records`` (those with an arm) as ``out_dir/episodes_<agent>_<detector>_<arm>
+    .jsonl.gz``, merged with an existing archive (the newer record of an episode wins), sorted by
+    episode id (:func:`polo.results.write_records`: the same records give the same bytes)."""
+    from pathlib import Path
+
+    from polo.results import read_records, write_records
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    for (agent, det), arms in sorted(_group(records).items()):
+        for arm, recs in sorted(arms.items()):
+            path = out_dir / f"episodes_{agent}_{det}_{arm}.jsonl.gz"
+            merged = {r["episode_id"]: r for r in read_records(path)} if path.exists() else {}
+            merged.update(recs)
+            write_records(path, [merged[k] for k in sorted(merged)])
+            written.append((str(path), len(merged)))
+    return written
