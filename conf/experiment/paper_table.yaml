@@ -24,7 +24,7 @@ hydra:
       override_dirname:
         # as in config.yaml, plus `experiment`: run dirs are named by row (and shard) only
         exclude_keys: [experiment, runner.episodes, runner.progress, hydra.launcher.n_jobs, logger,
-                       recorder]
+                       recorder, runner.seed_records, runner.accept_code_change]
 
 runner:
   # a row's run dir starts from its committed records (same config, e.g. unsharded), so a new
