@@ -130,7 +130,8 @@ def calibration(run_dirs, labels=None) -> list[dict]:
 
 
 def plot_calibration(rows: list[dict], path: str | Path) -> None:
-    """Scatter of predicted against realised gain, one colour per run (log axes)."""
+    """Scatter of predicted against realised gain, one colour per run (realised gain on a log
+    axis: it spans five decades; predicted sums on a linear one)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -138,9 +139,9 @@ def plot_calibration(rows: list[dict], path: str | Path) -> None:
 
     fig, ax = plt.subplots(figsize=(6.5, 5))
     for r in rows:
-        ax.scatter(np.maximum(r["predicted"], 1e-3), np.maximum(r["observed"], 1), s=6,
+        ax.scatter(r["predicted"], np.maximum(r["observed"], 1), s=6,
                    alpha=0.4, label=f"{r['label']} (ρ={r['spearman']:.2f}, n={r['selections']})")
-    ax.set(xscale="log", yscale="log", xlabel="predicted exploration sum of the chosen goal",
+    ax.set(yscale="log", xlabel="predicted exploration sum of the chosen goal",
            ylabel="voxels observed until the next goal (+1)",
            title="Exploration score calibration")
     ax.legend(fontsize=7)
