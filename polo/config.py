@@ -149,3 +149,33 @@ def run_from_config(cfg: DictConfig):
             print(f"error: {user}", file=sys.stderr)
             sys.exit(2)
         raise
+
+
+CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
+
+
+def compose(overrides=(), *, hydra_config: bool = False):
+    """The project's config (``conf/config.yaml``) composed with ``overrides`` outside
+    ``run.py``, the resolvers registered."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    register_resolvers()
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        return hydra_compose(config_name="config", overrides=list(overrides),
+                             return_hydra_config=hydra_config)
+
+
+def compose_with_runtime(overrides=(), output_dir: str | Path = "outputs/adhoc"):
+    """:func:`compose` with Hydra's runtime set up (``output_dir``), so that nodes using
+    ``${hydra:...}`` resolve and instantiate as in a run."""
+    from hydra.core.hydra_config import HydraConfig
+    from omegaconf import open_dict
+
+    cfg = compose(overrides, hydra_config=True)
+    with open_dict(cfg):
+        cfg.hydra.runtime.output_dir = str(output_dir)
+    HydraConfig.instance().set_config(cfg)
+    return cfg

@@ -27,7 +27,6 @@ from pathlib import Path
 
 from polo.errors import DataFileError, PoloError
 
-CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
 ARCHIVE_RE = re.compile(r"^episodes_([A-Za-z0-9_]+)\.jsonl(?:\.gz)?$")
 # what describes the run, not the episode: timings, code and machine identity, file paths
 NOT_COMPARED = frozenset({"wall_time_s", "reset_time_s", "steps_per_s", "finished_at",
@@ -117,22 +116,9 @@ def row_of(path: Path) -> str:
 
 def compose_row(row: str, base: Sequence[str], extra: Sequence[str], output_dir: Path):
     """The composed config of ``+row=<row>`` as a sweep job of ``base`` would see it."""
-    from hydra import compose, initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-    from hydra.core.hydra_config import HydraConfig
-    from omegaconf import open_dict
+    from polo.config import compose_with_runtime
 
-    from polo.config import register_resolvers
-
-    register_resolvers()
-    GlobalHydra.instance().clear()
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        cfg = compose(config_name="config", overrides=[*base, f"+row={row}", *extra],
-                      return_hydra_config=True)
-    with open_dict(cfg):
-        cfg.hydra.runtime.output_dir = str(output_dir)
-    HydraConfig.instance().set_config(cfg)
-    return cfg
+    return compose_with_runtime([*base, f"+row={row}", *extra], output_dir)
 
 
 def check_archive(path: str | Path, episodes: int, *, base: Sequence[str] = ("experiment="

@@ -18,7 +18,7 @@ import math
 import numpy as np
 from scipy import ndimage
 
-from polo.errors import ConfigError, check_range
+from polo.errors import ConfigError, check_choice, check_range
 from polo.planning.follower import BumpMemory, choose_action, sample_field
 from polo.planning.planner import GeodesicPlanner, PlanningMap, descend_path
 from polo.scoring.polo import combine_sums
@@ -97,8 +97,6 @@ class MapAgent:
         self.progress_distance = progress_distance
         self.bad_goal_radius = bad_goal_radius
         self.block_stalled_passage = bool(block_stalled_passage)
-        from polo.errors import check_choice
-
         check_choice("agent.look_around", look_around, ("none", "start", "goals"))
         self.look_around = look_around
         self._full_turn = int(round(360.0 / turn_deg))
@@ -195,9 +193,8 @@ class MapAgent:
             self._look -= 1
             self.last_info = AgentInfo(mode="look_around", **self._info_extra)
             return Action.TURN_LEFT
-        reached = (self._goal is not None and
-                   math.hypot(self._goal[0] - pose.x, self._goal[1] - pose.y) <= self.goal_reached)
-        if reached and self.look_around == "goals":
+        if self.look_around == "goals" and self._goal is not None and math.hypot(
+                self._goal[0] - pose.x, self._goal[1] - pose.y) <= self.goal_reached:
             self._goal = None
             self._look = self._full_turn - 1
             self.last_info = AgentInfo(mode="look_around", **self._info_extra)

@@ -22,35 +22,23 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from omegaconf import DictConfig, OmegaConf, open_dict
+from omegaconf import DictConfig, OmegaConf
 
 CONF_DIR = Path(__file__).resolve().parents[2] / "conf"
 
 
 def _compose(overrides: Sequence[str], *, hydra_config: bool) -> DictConfig:
-    from hydra import compose, initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
+    from polo.config import compose
 
-    from polo.config import register_resolvers
-
-    register_resolvers()
-    GlobalHydra.instance().clear()
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        return compose(
-            config_name="config", overrides=list(overrides), return_hydra_config=hydra_config
-        )
+    return compose(overrides, hydra_config=hydra_config)
 
 
 def compose_config(overrides=(), output_dir: str | Path | None = None) -> DictConfig:
     """The composed config for ``overrides``, with Hydra's runtime set up so that nodes using
     ``${hydra:...}`` (e.g. ``output_dir``) instantiate; ``output_dir`` defaults to a dummy."""
-    from hydra.core.hydra_config import HydraConfig
+    from polo.config import compose_with_runtime
 
-    cfg = _compose(overrides, hydra_config=True)
-    with open_dict(cfg):
-        cfg.hydra.runtime.output_dir = str(output_dir or "outputs/adhoc")
-    HydraConfig.instance().set_config(cfg)
-    return cfg
+    return compose_with_runtime(overrides, output_dir or "outputs/adhoc")
 
 
 @functools.cache
