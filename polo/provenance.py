@@ -55,6 +55,7 @@ NEUTRAL_KEYS = {
     "agent.look_around": "none",
     "agent.scorer.elevation_deg": None,
     "mapper.checked_for_good": None,
+    "mapper.checked_rule": "floor",
 }
 
 

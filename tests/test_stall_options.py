@@ -1,5 +1,6 @@
 """The search-protocol options measured against stalls (all off by default, today's protocol):
-agent.block_stalled_passage, agent.look_around, mapper.checked_for_good, scorer.elevation_deg."""
+agent.block_stalled_passage, agent.look_around, mapper.checked_for_good / checked_rule,
+scorer.elevation_deg."""
 
 from __future__ import annotations
 
@@ -58,6 +59,40 @@ def test_a_checked_table_top_stays_checked_only_with_checked_for_good(for_good):
         assert (_table_top(m)[0][checked] > m.l0).mean() > 0.5
     with pytest.raises(ConfigError, match="checked_for_good"):
         make("mapper", checked_for_good=0)
+
+
+def test_no_far_raise_refuses_only_the_far_raise_and_keeps_the_evidence_of_detections():
+    """checked_rule=no_far_raise: a table top checked from close stays below the prior when seen
+    again from far; but close misses and goal detections keep counting as unchecked, so a
+    detector that misses every other close frame still leaves the goal above the prior, where
+    the "floor" rule drops it back to p_min on each miss."""
+    scene = BoxScene().add((1.0, -0.5, 0.0), (2.0, 0.5, 0.75), 10)
+    near, far = Pose(0.3, 0.0, 0.0), Pose(-1.0, 0.0, 0.0)
+    ends = {}
+    for rule in ("floor", "no_far_raise"):
+        m = make("mapper", extent_x=8.0, extent_y=8.0, checked_for_good=2.5, checked_rule=rule)
+        m.reset(near, CAM, None)
+        _look(m, scene, near, 2)
+        top, occ = _table_top(m)
+        checked = occ & (top < m.l0)
+        assert checked.sum() > 50
+        _look(m, scene, far, 3)
+        assert (_table_top(m)[0][checked] < m.l0).all(), rule
+        for _ in range(3):  # a noisy detector: a detection, then a miss, three times
+            _look(m, scene, near, 1, goal=True)
+            _look(m, scene, near, 1)
+        ends[rule] = (_table_top(m)[0][checked] > m.l0).mean()
+    assert ends["floor"] == 0.0
+    assert ends["no_far_raise"] > 0.5
+    # a surface first seen from far (no close look lowered it) is not checked: far views raise it
+    m = make("mapper", extent_x=8.0, extent_y=8.0, checked_for_good=2.5,
+             checked_rule="no_far_raise")
+    m.reset(far, CAM, None)
+    _look(m, scene, far, 3)
+    top, occ = _table_top(m)
+    assert (top[occ] > m.l0).mean() > 0.4
+    with pytest.raises(ConfigError, match="checked_rule"):
+        make("mapper", checked_for_good=2.5, checked_rule="forever")
 
 
 # -- scorer.elevation_deg -----------------------------------------------------------------------
@@ -146,7 +181,7 @@ def test_the_watchdog_blocks_the_passage_beyond_the_closest_point_reached():
 
 # -- the ablation's arms and table --------------------------------------------------------------
 @pytest.mark.parametrize("arm", ["baseline", "passage", "look", "checked", "elevation", "wide",
-                                 "replan", "combined"])
+                                 "replan", "combined", "nav", "hold", "nav_hold"])
 def test_every_ablation_arm_instantiates_and_labels_its_records(arm, tmp_path):
     from hydra.utils import instantiate
 
@@ -155,9 +190,12 @@ def test_every_ablation_arm_instantiates_and_labels_its_records(arm, tmp_path):
     assert cfg.runner.labels.arm == arm and cfg.runner.split == "val"
     ag = instantiate(cfg.agent)
     mp = instantiate(cfg.mapper)
-    assert ag.block_stalled_passage == (arm in ("passage", "combined"))
-    assert ag.look_around == ("goals" if arm in ("look", "combined") else "none")
-    assert mp.checked_for_good == (2.5 if arm in ("checked", "combined") else None)
+    nav = ("passage", "combined", "nav", "nav_hold")
+    assert ag.block_stalled_passage == (arm in nav)
+    assert ag.look_around == ("goals" if arm in ("look", *nav[1:]) else "none")
+    assert mp.checked_for_good == (2.5 if arm in ("checked", "combined", "hold", "nav_hold")
+                                   else None)
+    assert mp.checked_rule == ("no_far_raise" if arm in ("hold", "nav_hold") else "floor")
     if arm == "elevation":
         assert ag.scorer.elevation_deg == (-57.1, -2.9)
     assert ag.grid_size == (384 if arm == "wide" else 192)

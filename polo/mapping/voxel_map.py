@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from polo.errors import ConfigError, check_range
+from polo.errors import ConfigError, check_choice, check_range
 from polo.geometry import camera_position, camera_rotation, pixel_rays_camera
 from polo.mapping import _kernels as K
 from polo.mapping.likelihood import logit
@@ -137,6 +137,7 @@ class Voxel3DMapper:
         goal_support_px: int,
         likelihood,
         checked_for_good: float | None,
+        checked_rule: str,
     ):
         k = "mapper."
         check_range(k + "voxel_size", voxel_size, 0.005, 1.0)
@@ -193,6 +194,14 @@ class Voxel3DMapper:
         if checked_for_good is not None:
             check_range(k + "checked_for_good", checked_for_good, 0, lo_open=True)
         self.checked_for_good = None if checked_for_good is None else float(checked_for_good)
+        # what being checked does to a voxel: "floor" holds it at p_min whatever later frames say
+        # (a goal detection un-checks it); "no_far_raise" only refuses the evidence that would
+        # raise it without a goal detection (the far views of a receptacle), while close misses
+        # and goal detections count as they do unchecked. Under "no_far_raise" a voxel becomes
+        # checked only when a frame within checked_for_good lowered it (the likelihood's close
+        # look), so a surface first seen from farther can still become promising.
+        check_choice(k + "checked_rule", checked_rule, ("floor", "no_far_raise"))
+        self.checked_rule = str(checked_rule)
         self.dl_max = float(logit(p_max)) - self.l0
         self.dl_cap = float(logit(min(no_goal_cap, 1 - 1e-12))) - self.l0
         self.goal_evidence = float(goal_evidence)
@@ -358,6 +367,11 @@ class Voxel3DMapper:
             p = np.clip(like(sg, sr, dd, self.p0), 1e-9, 1 - 1e-9)
             delta = logit(p) - self.l0
         no_goal = sg < self.goal_evidence
+        if self.checked_for_good is not None and self.checked_rule == "no_far_raise":
+            self._checked[vox[~no_goal]] = False
+            held = self._checked[vox]
+            delta = np.where(held & (delta > 0), 0.0, delta)
+            self._checked[vox[no_goal & (delta < 0) & (dd <= self.checked_for_good)]] = True
         K.apply_prob(
             self._dprob.reshape(-1),
             vox,
@@ -370,7 +384,7 @@ class Voxel3DMapper:
             self.ny,
             self.nx,
         )
-        if self.checked_for_good is not None:
+        if self.checked_for_good is not None and self.checked_rule == "floor":
             self._keep_checked(vox, dd, no_goal)
 
     def _keep_checked(self, vox: np.ndarray, dist: np.ndarray, no_goal: np.ndarray) -> None:
