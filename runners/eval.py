@@ -30,6 +30,7 @@ from polo.episode import run_episode
 from polo.errors import ConfigError, PoloError, check_choice, check_int, check_range
 from polo.metrics.episode import METRIC_KEYS, aggregate
 from polo.metrics.search import summarise as search_summary
+from polo.metrics.sightings import GoalSightingHook
 from polo.provenance import (
     code_version,
     config_hash,
@@ -268,7 +269,8 @@ class EvalRunner:
             bar = tqdm(todo, desc=f"eval {self.labels.get('agent', '')}", unit="ep",
                        disable=not self.progress, dynamic_ncols=True)
             results = [r for r in done if r["episode_id"] in wanted]
-            hooks = (TraceHook(self.output_dir / "traces"),) if self.trace else ()
+            hooks = (GoalSightingHook(),
+                     *((TraceHook(self.output_dir / "traces"),) if self.trace else ()))
             for ep in bar:
                 t0 = time.time()
                 res = run_episode(

@@ -14,8 +14,10 @@ from collections import defaultdict
 
 from polo.metrics.paired import paired_difference
 from polo.metrics.search import search_metrics
+from polo.metrics.sightings import FAILURE_KINDS, failure_kind
 
-ARM_ORDER = ("baseline", "passage", "look", "checked", "elevation", "wide", "replan", "combined")
+ARM_ORDER = ("baseline", "passage", "look", "checked", "elevation", "wide", "replan", "combined",
+             "nav", "hold", "nav_hold")
 
 
 def _group(records: list[dict]) -> dict[tuple[str, str], dict[str, dict[str, dict]]]:
@@ -53,6 +55,9 @@ def ablation_rows(records: list[dict], baseline: str = "baseline") -> list[dict]
                    "e_d": (sum(float(r["explored_area"]) for r in recs)
                            / max(sum(float(r["path_length"]) for r in recs), 1e-9)),
                    "explored_at_500": sum(x["explored_at_500"] for x in m) / max(len(m), 1)}
+            kinds = [failure_kind(r) for r in recs if float(r["success"]) < 1.0]
+            if kinds and all("goal_view_frames" in r for r in recs):
+                row["failures"] = {k: kinds.count(k) for k in FAILURE_KINDS}
             if base is not None and arm != baseline:
                 b = [base[e] for e in sorted(common)]
                 row["vs_success"] = paired_difference(
@@ -68,10 +73,13 @@ def ablation_markdown(rows: list[dict], title: str = "Stall ablation") -> str:
              "Each arm against the baseline arm (today's protocol) on the same episodes: success "
              "and stalled episodes (a stretch of >= 300 steps gaining < 1 m² explored area), "
              "paired differences with Newcombe 95% intervals and exact McNemar p; E/D is the "
-             "ratio of sums (m² per m).", "",
+             "ratio of sums (m² per m). Failures (records with goal sightings): the goal never in "
+             "view / never within 1.5 m / seen within 1.5 m but never detected / detected and "
+             "still failed (polo.metrics.sightings).", "",
              "| Agent | Detector | Arm | n | Success % | Δ success (pp) [95%] | p | Stalled | "
-             "Δ stalled (pp) | p | Timeouts | SPL | E/D | Explored @500 (m²) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "Δ stalled (pp) | p | Timeouts | SPL | E/D | Explored @500 (m²) | "
+             "Failures: unseen / not close / missed / detected |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
 
     def d(p):
         if p is None:
@@ -84,10 +92,12 @@ def ablation_markdown(rows: list[dict], title: str = "Stall ablation") -> str:
     for r in rows:
         ds, ps = d(r.get("vs_success"))
         dt, pt = d(r.get("vs_stalled"))
+        f = r.get("failures")
+        fk = " / ".join(str(f[k]) for k in FAILURE_KINDS) if f else "-"
         lines.append(f"| {r['agent']} | {r['detector']} | {r['arm']} | {r['n']} | "
                      f"{100 * r['success']:.1f} | {ds} | {ps} | {r['stalled']} | {dt} | {pt} | "
                      f"{r['timeout']} | {r['spl']:.3f} | {r['e_d']:.2f} | "
-                     f"{r['explored_at_500']:.1f} |")
+                     f"{r['explored_at_500']:.1f} | {fk} |")
     return "\n".join(lines) + "\n"
 
 
