@@ -181,22 +181,23 @@ def test_the_watchdog_blocks_the_passage_beyond_the_closest_point_reached():
 
 # -- the ablation's arms and table --------------------------------------------------------------
 @pytest.mark.parametrize("arm", ["baseline", "passage", "look", "checked", "elevation", "wide",
-                                 "replan", "combined", "nav", "hold", "nav_hold"])
+                                 "replan", "combined", "nav", "hold", "nav_hold",
+                                 "nav_hold_elev"])
 def test_every_ablation_arm_instantiates_and_labels_its_records(arm, tmp_path):
     from hydra.utils import instantiate
 
-    agent = "polo_r" if arm == "elevation" else "polonet"
+    agent = "polo_r" if arm in ("elevation", "nav_hold_elev") else "polonet"
     cfg = compose_config(["experiment=stall_ablation", f"+arm={arm}", f"agent={agent}"], tmp_path)
     assert cfg.runner.labels.arm == arm and cfg.runner.split == "val"
     ag = instantiate(cfg.agent)
     mp = instantiate(cfg.mapper)
-    nav = ("passage", "combined", "nav", "nav_hold")
+    nav = ("passage", "combined", "nav", "nav_hold", "nav_hold_elev")
     assert ag.block_stalled_passage == (arm in nav)
     assert ag.look_around == ("goals" if arm in ("look", *nav[1:]) else "none")
-    assert mp.checked_for_good == (2.5 if arm in ("checked", "combined", "hold", "nav_hold")
-                                   else None)
-    assert mp.checked_rule == ("no_far_raise" if arm in ("hold", "nav_hold") else "floor")
-    if arm == "elevation":
+    held = ("hold", "nav_hold", "nav_hold_elev")
+    assert mp.checked_for_good == (2.5 if arm in ("checked", "combined", *held) else None)
+    assert mp.checked_rule == ("no_far_raise" if arm in held else "floor")
+    if arm in ("elevation", "nav_hold_elev"):
         assert ag.scorer.elevation_deg == (-57.1, -2.9)
     assert ag.grid_size == (384 if arm == "wide" else 192)
     assert ag.replan_every == (150 if arm == "replan" else 30)
