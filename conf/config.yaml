@@ -10,6 +10,7 @@ defaults:
   - recorder: none
   - logger: none
   - runner: eval
+  - protocol: v1   # the search protocol (conf/protocol/): v1 = the paper-era tables'
   - _self_
   - experiment: null
 

@@ -79,6 +79,7 @@ def strip_config(cfg: dict) -> dict:
         for where in (key, f"runner.{key}"):  # runners hold their components' nodes too
             _pop(cfg, where, neutral, check=True)
     cfg.pop("hydra", None)
+    cfg.pop("protocol", None)  # only a source of interpolations: its values count where they land
     return cfg
 
 

@@ -10,8 +10,8 @@ goal_reached: 0.3         # m
 min_frontier_cells: 4     # smallest frontier cluster (10 cm cells) worth visiting
 min_frontier_distance: 1.0  # m, frontiers closer than this lie in the camera's blind zone
 lambda_: 0.0              # unused by FBE
-block_stalled_passage: false  # as the scorer agents (conf/agent/base/scorer_agent.yaml)
-look_around: none
+block_stalled_passage: ${protocol.block_stalled_passage}  # as the scorer agents (conf/protocol/)
+look_around: none         # the authors' FBE never looks around, under every protocol
 forward_step: ${sim.forward_step}
 turn_deg: ${sim.turn_deg}
 seed: 0

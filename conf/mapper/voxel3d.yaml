@@ -28,9 +28,9 @@ floor_tolerance: 0.025    # returns up to this far below z=0 count as floor (lay
 # speed: coarse-to-fine carving near the camera (0 = every ray carves from the camera, exact)
 carve_levels: 3
 carve_spacing: 0.7        # voxels; ray spacing up to which coarser rays alone carve (99.95% same states as exact)
-checked_for_good: null  # m: a surface seen this close without a goal detection stays at p_min for good
+checked_for_good: ${protocol.checked_for_good}  # m: a surface seen this close without a goal detection stays at p_min for good
                         # (null: today's model, where farther frames can raise it again)
-checked_rule: floor     # floor: a checked voxel stays at p_min (a goal detection un-checks it);
+checked_rule: ${protocol.checked_rule}     # floor: a checked voxel stays at p_min (a goal detection un-checks it);
                         # no_far_raise: only evidence that would raise it without a goal detection is
                         # refused, close misses and detections count as unchecked (robust to detector misses)
 goal_support_px: 3        # "X on Y": goal pixels count only within this many pixels of a receptacle pixel (0 = off)

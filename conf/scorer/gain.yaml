@@ -6,7 +6,7 @@ camera_height: ${sim.camera.mount_height}  # camera height above the floor, m
 n_azimuth: 640        # azimuths (multiple of 4)
 n_elevation: 64       # elevation rays per azimuth (<= 64)
 num_candidates: 150   # sampled uniformly like POLo-R (null = every candidate passed)
-elevation_deg: null   # as scorer=polo: null = every elevation | [lowest, highest] degrees
+elevation_deg: ${protocol.elevation_deg}   # as scorer=polo: null = every elevation | [lowest, highest] degrees
 backend: numba        # numba | torch
 device: cpu           # torch device, only for backend=torch
 torch_chunk: 4        # candidates per torch batch

@@ -13,6 +13,6 @@ n_elevation: 64       # elevation rays per azimuth (<= 64), spacing ~1 voxel at 
 num_candidates: null  # null = score every candidate passed (POLo exact)
 backend: numba        # numba (CPU kernel) | torch (vectorised, any torch device)
 device: cpu           # torch device, only for backend=torch
-elevation_deg: null   # null: rays over every elevation (a panoramic camera) | [lowest, highest] degrees,
+elevation_deg: ${protocol.elevation_deg}   # null: rays over every elevation (a panoramic camera) | [lowest, highest] degrees,
                       # e.g. [-57.1, -2.9]: the robot camera's (30 deg tilt, 54 deg vertical FOV)
 torch_chunk: 4        # candidates per torch batch (~40 MB of temporaries each at 640 x 64 rays)

@@ -1,0 +1,10 @@
+# The search protocol of the paper-era tables (docs/results/test200, test200_fp32): no passage
+# blocking, no look-around, a "checked" surface can be raised again by far views, and POLo's rays
+# span every elevation. Each value lands in its component (agent, mapper, scorer) by
+# interpolation; this node itself is no part of a run's identity (its values are, where they
+# land). docs/search.md explains each option; conf/protocol/v2.yaml is the adopted protocol.
+block_stalled_passage: false   # agent.*: the progress watchdog also blocks the gap it gave up on
+look_around: none              # scorer agents: none | start | goals (FBE never looks around)
+checked_for_good: null         # mapper: m within which a look without a goal detection checks a surface
+checked_rule: floor            # mapper: floor | no_far_raise
+elevation_deg: null            # scorers with a ray set (polo, polo_r, polo_exact, gain): null = all

@@ -1,0 +1,11 @@
+# The search protocol the stall ablation points to (docs/search.md, docs/results/stall_ablation):
+# the watchdog blocks the gap it gave up on, scorer agents turn a full circle at the start and on
+# each reached goal, a surface checked from within 2.5 m is no longer raised by far views (close
+# misses and goal detections still count: robust to a noisy detector's misses), and POLo's rays
+# span only the camera's elevations (30 deg tilt, 54 deg vertical field of view). POLoNet keeps
+# every elevation (conf/scorer/polonet.yaml) until it is relabelled and retrained.
+block_stalled_passage: true
+look_around: goals
+checked_for_good: 2.5
+checked_rule: no_far_raise
+elevation_deg: [-57.1, -2.9]
