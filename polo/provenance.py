@@ -53,6 +53,7 @@ RESUMABLE_KEYS = ("runner.episodes", "runner.progress", "runner.num_workers", "r
 NEUTRAL_KEYS = {
     "agent.block_stalled_passage": False,
     "agent.look_around": "none",
+    "agent.approach_guard": False,
     "agent.scorer.elevation_deg": None,
     "mapper.checked_for_good": None,
     "mapper.checked_rule": "floor",

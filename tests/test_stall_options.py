@@ -240,3 +240,81 @@ def test_published_ablation_records_round_trip(tmp_path):
     first = (tmp_path / "episodes_fbe_gt_look.jsonl.gz").read_bytes()
     publish(recs, tmp_path)  # the same records again: the same bytes
     assert (tmp_path / "episodes_fbe_gt_look.jsonl.gz").read_bytes() == first
+
+
+# -- agent.approach_guard -------------------------------------------------------------------------
+class _OpenRoom:
+    """Maps of an explored, obstacle-free 6 x 6 m room with goal voxels of settable p."""
+
+    def __init__(self):
+        from polo.types import GridSpec2D
+
+        self.grid = GridSpec2D(-3.0, -3.0, 0.05, 120, 120)
+        self.goals = {}  # (x, y) -> p
+
+    def navigable_2d(self):
+        return np.ones((120, 120), bool), self.grid
+
+    def explored_2d(self):
+        return np.ones((120, 120), bool), self.grid
+
+    def frontiers_2d(self):
+        return np.zeros((120, 120), bool), self.grid
+
+    def max_goal_probability(self):
+        (x, y), p = max(self.goals.items(), key=lambda kv: kv[1])
+        return p, np.array([x, y, 0.75])
+
+    def goal_probability_at(self, xyz):
+        return self.goals.get((round(float(xyz[0]), 3), round(float(xyz[1]), 3)), 0.0)
+
+
+def _act(ag, maps, pose):
+    from polo.types import Observation, Percept
+
+    obs = Observation(depth=np.zeros((2, 2), np.float32), instance_ids=np.zeros((2, 2), np.int32),
+                      pose=pose)
+    ag.act(Percept(obs=obs, detection=None, maps=maps))
+    return ag.last_info
+
+
+@pytest.mark.parametrize("guard", [False, True])
+def test_approach_guard_keeps_its_target_while_it_stays_found(guard):
+    ag = make("agent", ["agent=polo_r"], approach_guard=guard)
+    ag.reset(None, CAM)
+    maps, pose = _OpenRoom(), Pose(0.0, 0.0, 0.0)
+    maps.goals = {(2.0, 0.0): 0.99}
+    assert _act(ag, maps, pose).goal_xy == (2.0, 0.0)
+    maps.goals[(-2.0, 0.0)] = 0.999  # a second, more probable voxel appears
+    info = _act(ag, maps, pose)
+    assert info.mode == "approach"
+    assert info.goal_xy == ((2.0, 0.0) if guard else (-2.0, 0.0))
+    maps.goals[(2.0, 0.0)] = 0.3  # the kept target is no longer found: the most probable again
+    assert _act(ag, maps, pose).goal_xy == (-2.0, 0.0)
+
+
+def test_approach_guard_blocks_passages_then_rejects_a_target_it_cannot_get_closer_to():
+    from polo.agents.map_agent import APPROACH_BLOCKS
+
+    ag = make("agent", ["agent=fbe"], approach_guard=True)
+    ag.reset(None, CAM)
+    maps, pose = _OpenRoom(), Pose(0.0, 0.0, 0.0)
+    maps.goals = {(2.0, 0.0): 0.99}
+    modes = []
+    while not ag._rejected and len(modes) < 200:  # the robot never moves
+        modes.append(_act(ag, maps, pose).mode)
+    assert ag._blocked_passages == APPROACH_BLOCKS and len(ag._rejected) == 1
+    assert set(modes[:-1]) == {"approach"} and modes[-1] != "approach"  # explores instead
+    assert len(modes) > (APPROACH_BLOCKS + 1) * ag.progress_steps
+
+
+def test_the_v2_arm_is_protocol_v2():
+    from omegaconf import OmegaConf
+
+    arm = compose_config(["experiment=stall_ablation", "+arm=v2", "agent=polo_r"])
+    proto = compose_config(["experiment=stall_ablation", "protocol=v2", "agent=polo_r"])
+    for node in ("agent", "mapper"):
+        assert OmegaConf.to_container(arm[node], resolve=True) == \
+            OmegaConf.to_container(proto[node], resolve=True)
+    v1 = compose_config(["agent=polo_r"])
+    assert not v1.agent.approach_guard and v1.mapper.checked_for_good is None

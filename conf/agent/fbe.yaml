@@ -11,6 +11,7 @@ min_frontier_cells: 4     # smallest frontier cluster (10 cm cells) worth visiti
 min_frontier_distance: 1.0  # m, frontiers closer than this lie in the camera's blind zone
 lambda_: 0.0              # unused by FBE
 block_stalled_passage: ${protocol.block_stalled_passage}  # as the scorer agents (conf/protocol/)
+approach_guard: ${protocol.approach_guard}
 look_around: none         # the authors' FBE never looks around, under every protocol
 forward_step: ${sim.forward_step}
 turn_deg: ${sim.turn_deg}

@@ -6,6 +6,7 @@
 # every elevation (conf/scorer/polonet.yaml) until it is relabelled and retrained.
 block_stalled_passage: true
 look_around: goals
+approach_guard: true
 checked_for_good: 2.5
 checked_rule: no_far_raise
 elevation_deg: [-57.1, -2.9]

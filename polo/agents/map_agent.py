@@ -24,6 +24,8 @@ from polo.planning.planner import GeodesicPlanner, PlanningMap, descend_path
 from polo.scoring.polo import combine_sums
 from polo.types import Action, AgentInfo, CameraSpec, MapView, Percept, Pose, Scorer, Task
 
+# approach_guard: blocked passages on the way to one found goal before it is rejected
+APPROACH_BLOCKS = 3
 
 class MapAgent:
     """Base class: approach-and-stop logic, planning, collision memory; subclasses pick goals.
@@ -71,6 +73,7 @@ class MapAgent:
         bad_goal_radius: float = 1.0,
         block_stalled_passage: bool,
         look_around: str,
+        approach_guard: bool,
     ):
         check_range("agent.replan_every", replan_every, 1)
         check_range("agent.p_stop", p_stop, 0, 1, lo_open=True)
@@ -97,6 +100,10 @@ class MapAgent:
         self.progress_distance = progress_distance
         self.bad_goal_radius = bad_goal_radius
         self.block_stalled_passage = bool(block_stalled_passage)
+        # keep approaching the found goal voxel while its p stays >= p_stop, instead of always
+        # the map's most probable voxel (two near-certain voxels took turns as the target and
+        # the robot stepped back and forth between them for 650 steps: docs/search.md)
+        self.approach_guard = bool(approach_guard)
         check_choice("agent.look_around", look_around, ("none", "start", "goals"))
         self.look_around = look_around
         self._full_turn = int(round(360.0 / turn_deg))
@@ -123,6 +130,7 @@ class MapAgent:
         self._bad_goals: list[np.ndarray] = []
         self._progress = (math.inf, 0, None)  # (best goal field, steps since, where)
         self._blocked_passages = 0
+        self._approach = (math.inf, 0, None, None, 0)  # approach_guard's watchdog state
         self._selection: dict | None = None  # how the last goal was chosen (AgentInfo.selection)
         self._look = self._full_turn if self.look_around != "none" else 0  # turns left to make
 
@@ -170,8 +178,15 @@ class MapAgent:
         # 1. a found goal: approach and stop
         p, xyz = maps.max_goal_probability()
         target = np.asarray(xyz, dtype=float) if p >= self.p_stop else None
+        if self.approach_guard and self._target is not None:
+            if maps.goal_probability_at(self._target) >= self.p_stop:
+                target = self._target
+            else:
+                self._target = None
         if target is not None and self._near(self._rejected, target[0], target[1], 0.5):
             target = None
+        if self.approach_guard:
+            self._target = target
         if target is not None:
             dist = math.hypot(target[0] - pose.x, target[1] - pose.y)
             if dist <= self.stop_distance:
@@ -179,14 +194,19 @@ class MapAgent:
                 return Action.STOP
             key = ("approach", round(target[0], 1), round(target[1], 1))
             pmap, field = self._field(maps, pose, key, target[:2], self.stop_distance * 0.9)
-            if np.isfinite(self._field_at(pmap, field, pose)):
+            here = self._field_at(pmap, field, pose)
+            guarded = (np.isfinite(here) and self.approach_guard
+                       and self._approach_stalled(here, pose, pmap, field, target))
+            if np.isfinite(here) and not guarded:
                 action = self._follow(pmap, field, pose)
                 if action == Action.STOP:  # stuck at a local minimum short of the target
                     action = Action.TURN_LEFT
                 self.last_info = AgentInfo(mode="approach", goal_xy=(target[0], target[1]),
                                            path_xy=self._path)
                 return action
-            self._rejected.append(target)  # cannot get there (yet): keep exploring
+            if not guarded:
+                self._rejected.append(target)  # cannot get there (yet): keep exploring
+            self._target = None
 
         # 2. look around (a full turn in place) where the protocol says so
         if self._look > 0:
@@ -278,6 +298,32 @@ class MapAgent:
                 self._block_passage(where or (pose.x, pose.y), pmap, field)
             self._goal = None
             return True
+        return False
+
+    def _approach_stalled(self, here: float, pose: Pose, pmap: PlanningMap, field: np.ndarray,
+                          target: np.ndarray) -> bool:
+        """``approach_guard``'s watchdog of the approach to a found goal: when the path cost has
+        not dropped by ``progress_distance`` within ``progress_steps`` steps, block the passage
+        the robot is stuck at (the planner routes around it); after :data:`APPROACH_BLOCKS`
+        blocked passages for one target, reject the target (True: explore instead)."""
+        key = (round(float(target[0]), 1), round(float(target[1]), 1))
+        best, since, where, key0, blocks = self._approach
+        if key0 != key:
+            best, since, where, blocks = math.inf, 0, None, 0
+        if here < best - self.progress_distance:
+            self._approach = (here, 0, (pose.x, pose.y), key, blocks)
+            return False
+        since += 1
+        if since < self.progress_steps:
+            self._approach = (best, since, where, key, blocks)
+            return False
+        blocks += 1
+        if blocks > APPROACH_BLOCKS:
+            self._rejected.append(np.asarray(target, dtype=float))
+            self._approach = (math.inf, 0, None, None, 0)
+            return True
+        self._block_passage(where or (pose.x, pose.y), pmap, field)
+        self._approach = (math.inf, 0, None, key, blocks)
         return False
 
     def _block_passage(self, xy, pmap: PlanningMap, field: np.ndarray) -> None:

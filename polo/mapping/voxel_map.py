@@ -468,6 +468,19 @@ class Voxel3DMapper:
         p = 1.0 / (1.0 + math.exp(-(best + self.l0)))
         return p, spec.voxel_centres(iz, iy, ix)
 
+    def goal_probability_at(self, xyz) -> float:
+        """p of the voxel containing world point ``xyz`` (0.0 outside the grid or not occupied)."""
+        spec = self._require()
+        vs = spec.voxel_size
+        ix = int(math.floor((float(xyz[0]) - spec.origin_x) / vs))
+        iy = int(math.floor((float(xyz[1]) - spec.origin_y) / vs))
+        iz = int(math.floor((float(xyz[2]) - spec.origin_z) / vs))
+        if not (0 <= ix < self.nx and 0 <= iy < self.ny and 0 <= iz < self.nz):
+            return 0.0
+        if self.log_odds_occ[iz, iy, ix] <= self.thr_occ:
+            return 0.0
+        return 1.0 / (1.0 + math.exp(-(float(self._dprob[iz, iy, ix]) + self.l0)))
+
     # ------------------------------------------------------------------ 2D views
     def explored_2d(self) -> tuple[np.ndarray, GridSpec2D]:
         """bool [y, x] at voxel resolution: a column is explored once any voxel was observed."""
