@@ -309,7 +309,15 @@ def test_approach_guard_blocks_passages_then_rejects_a_target_it_cannot_get_clos
 
 
 def test_the_v2_arm_is_protocol_v2():
+    """arm v2 = protocol=v2 for POLo-R, arm nav_hold_guard = protocol=v2 for POLoNet."""
     from omegaconf import OmegaConf
+
+    for arm_name, agent in (("nav_hold_guard", "polonet"),):
+        arm = compose_config(["experiment=stall_ablation", f"+arm={arm_name}", f"agent={agent}"])
+        proto = compose_config(["experiment=stall_ablation", "protocol=v2", f"agent={agent}"])
+        for node in ("agent", "mapper"):
+            assert OmegaConf.to_container(arm[node], resolve=True) == \
+                OmegaConf.to_container(proto[node], resolve=True)
 
     arm = compose_config(["experiment=stall_ablation", "+arm=v2", "agent=polo_r"])
     proto = compose_config(["experiment=stall_ablation", "protocol=v2", "agent=polo_r"])

@@ -17,7 +17,8 @@ from polo.metrics.search import search_metrics
 from polo.metrics.sightings import FAILURE_KINDS, failure_kind
 
 ARM_ORDER = ("baseline", "passage", "look", "checked", "elevation", "wide", "replan", "combined",
-             "nav", "hold", "nav_hold", "nav_hold_elev", "v2")
+             "nav", "hold", "nav_hold", "nav_hold_elev",
+             "nav_hold_guard", "v2")
 
 
 def _group(records: list[dict]) -> dict[tuple[str, str], dict[str, dict[str, dict]]]:
