@@ -1,8 +1,9 @@
 # @package _global_
 # Stall-ablation arm: the two navigation options together (passage + look), the map model as today.
-agent:
-  block_stalled_passage: true
-  look_around: goals
+defaults:
+  - passage
+  - look
+  - _self_
 runner:
   labels:
     arm: nav

@@ -27,6 +27,27 @@ from polo.types import Action, AgentInfo, CameraSpec, MapView, Percept, Pose, Sc
 # approach_guard: blocked passages on the way to one found goal before it is rejected
 APPROACH_BLOCKS = 3
 
+
+class _ProgressWatch:
+    """Path-cost progress toward one goal: stalled once the cost at the robot has not dropped by
+    ``drop`` within ``steps`` steps; ``where`` is where the robot was at its best. The watchdog
+    of exploration goals (:meth:`MapAgent._no_progress`) and of ``approach_guard``."""
+
+    def __init__(self, drop: float, steps: int):
+        self.drop, self.steps = drop, steps
+        self.reset()
+
+    def reset(self) -> None:
+        self.best, self.since, self.where = math.inf, 0, None
+
+    def stalled(self, here: float, pose: Pose) -> bool:
+        if here < self.best - self.drop:
+            self.best, self.since, self.where = here, 0, (pose.x, pose.y)
+            return False
+        self.since += 1
+        return self.since >= self.steps
+
+
 class MapAgent:
     """Base class: approach-and-stop logic, planning, collision memory; subclasses pick goals.
 
@@ -128,9 +149,12 @@ class MapAgent:
         self._cache = None
         self._path: np.ndarray | None = None
         self._bad_goals: list[np.ndarray] = []
-        self._progress = (math.inf, 0, None)  # (best goal field, steps since, where)
+        self._progress = _ProgressWatch(self.progress_distance, self.progress_steps)
         self._blocked_passages = 0
-        self._approach = (math.inf, 0, None, None, 0)  # approach_guard's watchdog state
+        # approach_guard's watchdog: progress toward the found target, which target, its blocks
+        self._approach = _ProgressWatch(self.progress_distance, self.progress_steps)
+        self._approach_key: tuple | None = None
+        self._approach_blocks = 0
         self._selection: dict | None = None  # how the last goal was chosen (AgentInfo.selection)
         self._look = self._full_turn if self.look_around != "none" else 0  # turns left to make
 
@@ -255,7 +279,7 @@ class MapAgent:
                              float(goal[0]), float(goal[1]), 0.0)), 3),
                          **(self._selection or {"kind": "frontier"})}
             self._selection = None
-            self._progress = (math.inf, 0, None)
+            self._progress.reset()
             key = ("explore", float(self._goal[0]), float(self._goal[1]))
             pmap, field = self._field(maps, pose, key, self._goal, radius, pmap=pmap)
         action = self._follow(pmap, field, pose)
@@ -287,18 +311,13 @@ class MapAgent:
         within ``progress_steps`` steps (a passage the follower cannot take, a map artefact) is
         dropped and avoided from then on; with ``block_stalled_passage`` the passage is blocked
         too (:meth:`_block_passage`). ``here``: the goal field at the robot."""
-        best, since, where = self._progress
-        if here < best - self.progress_distance:
-            self._progress = (here, 0, (pose.x, pose.y))
+        if not self._progress.stalled(here, pose):
             return False
-        self._progress = (best, since + 1, where)
-        if since + 1 >= self.progress_steps:
-            self._bad_goals.append(self._goal.copy())
-            if self.block_stalled_passage:
-                self._block_passage(where or (pose.x, pose.y), pmap, field)
-            self._goal = None
-            return True
-        return False
+        self._bad_goals.append(self._goal.copy())
+        if self.block_stalled_passage:
+            self._block_passage(self._progress.where or (pose.x, pose.y), pmap, field)
+        self._goal = None
+        return True
 
     def _approach_stalled(self, here: float, pose: Pose, pmap: PlanningMap, field: np.ndarray,
                           target: np.ndarray) -> bool:
@@ -307,23 +326,19 @@ class MapAgent:
         the robot is stuck at (the planner routes around it); after :data:`APPROACH_BLOCKS`
         blocked passages for one target, reject the target (True: explore instead)."""
         key = (round(float(target[0]), 1), round(float(target[1]), 1))
-        best, since, where, key0, blocks = self._approach
-        if key0 != key:
-            best, since, where, blocks = math.inf, 0, None, 0
-        if here < best - self.progress_distance:
-            self._approach = (here, 0, (pose.x, pose.y), key, blocks)
+        if key != self._approach_key:
+            self._approach.reset()
+            self._approach_key, self._approach_blocks = key, 0
+        if not self._approach.stalled(here, pose):
             return False
-        since += 1
-        if since < self.progress_steps:
-            self._approach = (best, since, where, key, blocks)
-            return False
-        blocks += 1
-        if blocks > APPROACH_BLOCKS:
+        self._approach_blocks += 1
+        if self._approach_blocks > APPROACH_BLOCKS:
             self._rejected.append(np.asarray(target, dtype=float))
-            self._approach = (math.inf, 0, None, None, 0)
+            self._approach.reset()
+            self._approach_key, self._approach_blocks = None, 0
             return True
-        self._block_passage(where or (pose.x, pose.y), pmap, field)
-        self._approach = (math.inf, 0, None, key, blocks)
+        self._block_passage(self._approach.where or (pose.x, pose.y), pmap, field)
+        self._approach.reset()
         return False
 
     def _block_passage(self, xy, pmap: PlanningMap, field: np.ndarray) -> None:

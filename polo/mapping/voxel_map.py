@@ -471,11 +471,9 @@ class Voxel3DMapper:
     def goal_probability_at(self, xyz) -> float:
         """p of the voxel containing world point ``xyz`` (0.0 outside the grid or not occupied)."""
         spec = self._require()
-        vs = spec.voxel_size
-        ix = int(math.floor((float(xyz[0]) - spec.origin_x) / vs))
-        iy = int(math.floor((float(xyz[1]) - spec.origin_y) / vs))
-        iz = int(math.floor((float(xyz[2]) - spec.origin_z) / vs))
-        if not (0 <= ix < self.nx and 0 <= iy < self.ny and 0 <= iz < self.nz):
+        iy, ix = (int(i) for i in spec.grid2d().world_to_cell(xyz[0], xyz[1]))
+        iz = int(math.floor((float(xyz[2]) - spec.origin_z) / spec.voxel_size))
+        if not (spec.grid2d().contains(iy, ix) and 0 <= iz < self.nz):
             return 0.0
         if self.log_odds_occ[iz, iy, ix] <= self.thr_occ:
             return 0.0

@@ -24,7 +24,7 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-CONF_DIR = Path(__file__).resolve().parents[2] / "conf"
+from polo.config import CONF_DIR as CONF_DIR  # re-exported: tests import it from here
 
 
 def _compose(overrides: Sequence[str], *, hydra_config: bool) -> DictConfig:
