@@ -91,6 +91,7 @@ def run_episode(
                 getattr(agent, "last_info", None),
                 {
                     "explored_area": coverage.explored_area,
+        "floor_area": round(float(truth.floor.sum()) * truth.grid.resolution ** 2, 3),
                     "checked_area": coverage.checked_area,
                     "path_length": path_length,
                 },
@@ -129,6 +130,7 @@ def run_episode(
         "stop_reason": reason,
         "collisions": collisions,
         "explored_area": coverage.explored_area,
+        "floor_area": round(float(truth.floor.sum()) * truth.grid.resolution ** 2, 3),
         "checked_area": coverage.checked_area,
         "explored_curve": [round(float(v), 3) for v in coverage.explored_curve],
         "checked_curve": [round(float(v), 3) for v in coverage.checked_curve],

@@ -12,6 +12,16 @@ import sys
 from pathlib import Path
 
 
+def _floor_areas(house_seeds: list[int]) -> dict[int, float]:
+    """Floor area per house of the default simulator (generated, not rendered)."""
+    from hydra.utils import instantiate
+
+    from polo.config import compose
+
+    sim = instantiate(compose([], hydra_config=False).sim)
+    return {s: sim.floor_area(s) for s in house_seeds}
+
+
 def main(argv: list[str] | None = None) -> int:
     from polo.errors import PoloError
     from polo.metrics.ablation import ablation_markdown, ablation_rows
@@ -23,6 +33,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--publish", type=Path, metavar="DIR",
                     help="also write the records as DIR/episodes_<agent>_<detector>_<arm>.jsonl.gz "
                          "(merged with what DIR holds) and the table as DIR/ablation.md")
+    ap.add_argument("--no-floor", action="store_true",
+                    help="do not fill a missing floor_area from the houses (no stall kinds then)")
     args = ap.parse_args(argv)
     if not args.sweep_dir.is_dir():
         print(f"error: {args.sweep_dir}: no such directory", file=sys.stderr)
@@ -36,6 +48,11 @@ def main(argv: list[str] | None = None) -> int:
     except PoloError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    missing = sorted({int(r["house_seed"]) for r in records if r.get("floor_area") is None})
+    if missing and not args.no_floor:  # records from before floor_area: from the houses
+        areas = _floor_areas(missing)
+        records = [r if r.get("floor_area") is not None
+                   else {**r, "floor_area": areas[int(r["house_seed"])]} for r in records]
     if args.publish is not None:
         from polo.metrics.ablation import publish
 

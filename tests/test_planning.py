@@ -113,3 +113,51 @@ def test_boxed_in_robot_skips_bump_blocked_headings():
     field, g = _boxed_field(0)
     action, _ = choose_action(field, g, Pose(1.0, 1.0, 0.0), blocked={0})
     assert action != Action.MOVE_FORWARD
+
+
+def _corridor(width: float, res: float = 0.05):
+    """Two rooms joined by a 2 m corridor ``width`` wide (wall to wall) along y = 2 m."""
+    nav = np.zeros((80, 120), bool)
+    nav[5:75, 2:40] = True  # room A, x 0.1-2.0 m
+    nav[5:75, 80:118] = True  # room B, x 4.0-5.9 m
+    c, w = int(round(2.0 / res)), int(round(width / res))
+    nav[c - w // 2: c - w // 2 + w, 40:80] = True
+    return nav, GridSpec2D(0.0, 0.0, res, 80, 120)
+
+
+def _drive(nav, g, planner, pose, goal_xy, steps=300, radius=0.17):
+    """Follow the planner's field with a disc robot that stops short of any wall it would touch
+    (as the simulator does); the final pose."""
+    from scipy import ndimage
+
+    clear = ndimage.distance_transform_edt(nav) * g.resolution
+    pmap = planner.planning_map(nav, g, np.ones_like(nav), pose)
+    d = planner.distance_field(pmap, planner.sources_near(pmap, np.array([goal_xy]), 0.3))
+    for _ in range(steps):
+        a, _ = choose_action(d, pmap.grid, pose)
+        if a == Action.STOP:
+            break
+        if a == Action.MOVE_FORWARD:
+            c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+            iy, ix = g.world_to_cell(pose.x + np.linspace(0.05, 0.25, 5) * c,
+                                     pose.y + np.linspace(0.05, 0.25, 5) * s)
+            if (clear[iy, ix] >= radius).all():
+                pose = Pose(pose.x + 0.25 * c, pose.y + 0.25 * s, pose.yaw)
+        else:
+            turn = math.radians(30) * (1 if a == Action.TURN_LEFT else -1)
+            pose = Pose(pose.x, pose.y, pose.yaw + turn)
+    return pose
+
+
+@pytest.mark.parametrize("yaw_deg", [-7, 7, 15])
+def test_a_narrow_passage_is_followed_at_the_maps_resolution(yaw_deg):
+    """A 0.55 m corridor (a robot-centre band of 0.21 m): pooled to 10 cm cells and inflated, the
+    planner keeps one free cell across it, plans through it, and the follower, whose headings are
+    the start yaw plus multiples of 30 degrees, finds no step that stays on that cell and stops
+    in front of it (protocol v1/v2). Planning at the map's 5 cm (protocol v3) it gets through."""
+    nav, g = _corridor(0.55)
+    start = Pose(1.2, 2.0, math.radians(yaw_deg))
+    coarse = _drive(nav, g, make("planner", resolution=0.1), start, (5.0, 2.0))
+    fine = _drive(nav, g, make("planner", resolution=0.05), start, (5.0, 2.0))
+    assert coarse.x < 2.5  # the trap: stuck at the corridor's mouth (x = 2 m)
+    assert fine.x > 4.5  # through, in room B

@@ -33,6 +33,19 @@ def test_longest_no_gain_is_the_longest_stretch_gaining_under_one_square_metre()
         assert search.longest_no_gain(c) == ref
 
 
+def test_a_stall_is_trapped_or_exhausted_by_the_floor_it_began_with():
+    grow = list(np.linspace(0.0, 40.0, 101))
+    trapped = {"explored_curve": grow + [40.0] * 400, "floor_area": 100.0}
+    exhausted = {"explored_curve": [2 * v for v in grow] + [80.0] * 400, "floor_area": 90.0}
+    assert search.stall_start(trapped["explored_curve"]) == 98  # 39.2 m²: < 1 m² to come
+    assert search.stall_kind(trapped) == "trapped"  # 40 of 100 m² when it began
+    assert search.stall_kind(exhausted) == "exhausted"  # 80 of 90 m² (>= 85%)
+    assert search.stall_kind({**trapped, "floor_area": None}) is None  # older records
+    assert search.stall_kind({"explored_curve": grow, "floor_area": 50.0}) is None  # no stall
+    s = search.summarise([trapped, exhausted, {**trapped, "floor_area": None}])
+    assert (s["stalled"], s["stalled_trapped"], s["stalled_exhausted"]) == (3, 1, 1)
+
+
 def test_outcomes_and_distance_bins():
     assert search.outcome({"success": 1.0, "called_stop": True}) == "success"
     assert search.outcome({"success": 0.0, "called_stop": False}) == "timeout"
@@ -78,6 +91,7 @@ def test_records_summary_and_table_carry_the_search_metrics(tmp_path):
         assert rec["outcome"] == "timeout" and rec["stop_reason"] is None
         assert rec["longest_no_gain"] == search.longest_no_gain(rec["explored_curve"])
         assert rec["stalled"] is False and rec["explored_at_1000"] == rec["explored_curve"][-1]
+        assert rec["stall_kind"] is None and 20.0 < rec["floor_area"] < 400.0
         assert rec["selections"] >= 1 and Path(rec["trace"]).is_file()
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["search"]["outcomes"]["timeout"] == 2

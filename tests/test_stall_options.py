@@ -32,6 +32,13 @@ def _table_top(m) -> tuple[np.ndarray, np.ndarray]:
             m.log_odds_occ[iz, iy0:iy1, ix0:ix1] > 0)
 
 
+def _rule_mapper(rule: str, start: Pose):
+    """A mapper with checked_for_good 2.5 m and ``rule``, reset at ``start``."""
+    m = make("mapper", extent_x=8.0, extent_y=8.0, checked_for_good=2.5, checked_rule=rule)
+    m.reset(start, CAM, None)
+    return m
+
+
 def _look(m, scene, pose, frames, goal=False):
     obs = scene.render(pose, CAM)
     recp = (obs.instance_ids == 10).astype(np.float32)
@@ -70,8 +77,7 @@ def test_no_far_raise_refuses_only_the_far_raise_and_keeps_the_evidence_of_detec
     near, far = Pose(0.3, 0.0, 0.0), Pose(-1.0, 0.0, 0.0)
     ends = {}
     for rule in ("floor", "no_far_raise"):
-        m = make("mapper", extent_x=8.0, extent_y=8.0, checked_for_good=2.5, checked_rule=rule)
-        m.reset(near, CAM, None)
+        m = _rule_mapper(rule, near)
         _look(m, scene, near, 2)
         top, occ = _table_top(m)
         checked = occ & (top < m.l0)
@@ -85,14 +91,39 @@ def test_no_far_raise_refuses_only_the_far_raise_and_keeps_the_evidence_of_detec
     assert ends["floor"] == 0.0
     assert ends["no_far_raise"] > 0.5
     # a surface first seen from far (no close look lowered it) is not checked: far views raise it
-    m = make("mapper", extent_x=8.0, extent_y=8.0, checked_for_good=2.5,
-             checked_rule="no_far_raise")
-    m.reset(far, CAM, None)
+    m = _rule_mapper("no_far_raise", far)
     _look(m, scene, far, 3)
     top, occ = _table_top(m)
     assert (top[occ] > m.l0).mean() > 0.4
     with pytest.raises(ConfigError, match="checked_rule"):
         make("mapper", checked_for_good=2.5, checked_rule="forever")
+
+
+def test_seen_close_checks_a_surface_seen_only_from_mid_range():
+    """checked_rule=seen_close: a table top seen from 1.5-2.3 m (inside checked_for_good, beyond
+    the likelihood's close look, so every frame raises it) never gets checked under no_far_raise
+    and becomes promising, the loop of a robot that keeps viewing a shelf from where it stands;
+    under seen_close the first such frame checks it: at most the prior, and further frames do not
+    raise it. A goal detection un-checks it for good: from then on misses and detections follow
+    the likelihood (so a noisy detector's misses on the goal do not drop it to the prior)."""
+    scene = BoxScene().add((1.0, -0.5, 0.0), (2.0, 0.5, 0.75), 10)
+    mid, near = Pose(-0.3, 0.0, 0.0), Pose(0.3, 0.0, 0.0)
+    tops = {}
+    for rule in ("no_far_raise", "seen_close"):
+        m = _rule_mapper(rule, mid)
+        _look(m, scene, mid, 4)
+        top, occ = _table_top(m)
+        assert occ.sum() > 50
+        tops[rule] = top[occ]
+    assert (tops["no_far_raise"] > math.log(0.05 / 0.95)).mean() > 0.5  # promising (scorer delta)
+    assert (tops["seen_close"] <= m.l0 + 1e-6).all()
+    # a goal detection un-checks; a miss from close then lowers it by the likelihood only
+    _look(m, scene, near, 1, goal=True)
+    top, occ = _table_top(m)
+    raised = occ & (top > m.l0)
+    assert raised.sum() > 50
+    _look(m, scene, mid, 2)  # far views again: the voxels with goal evidence are not capped
+    assert (_table_top(m)[0][raised] > m.l0).mean() > 0.5
 
 
 # -- scorer.elevation_deg -----------------------------------------------------------------------
@@ -308,21 +339,24 @@ def test_approach_guard_blocks_passages_then_rejects_a_target_it_cannot_get_clos
     assert len(modes) > (APPROACH_BLOCKS + 1) * ag.progress_steps
 
 
-def test_the_v2_arm_is_protocol_v2():
-    """arm v2 = protocol=v2 for POLo-R, arm nav_hold_guard = protocol=v2 for POLoNet."""
+@pytest.mark.parametrize("arm_name,protocol,agent", [
+    ("v2", "v2", "polo_r"), ("nav_hold_guard", "v2", "polonet"),
+    ("v3", "v3", "polo_r"), ("nav_hold_guard_fine", "v3", "polonet"), ("fbe_v3", "v3", "fbe"),
+    ("v4", "v4", "polo_r"), ("net_v4", "v4", "polonet"), ("fbe_v4", "v4", "fbe")])
+def test_the_protocol_arms_are_their_protocols(arm_name, protocol, agent):
+    """arm v2 / v3 = protocol=v2 / v3 for POLo-R; nav_hold_guard / nav_hold_guard_fine the same
+    for POLoNet (its full ray set), fbe_v3 = v3 for FBE (which never looks around)."""
     from omegaconf import OmegaConf
 
-    for arm_name, agent in (("nav_hold_guard", "polonet"),):
-        arm = compose_config(["experiment=stall_ablation", f"+arm={arm_name}", f"agent={agent}"])
-        proto = compose_config(["experiment=stall_ablation", "protocol=v2", f"agent={agent}"])
-        for node in ("agent", "mapper"):
-            assert OmegaConf.to_container(arm[node], resolve=True) == \
-                OmegaConf.to_container(proto[node], resolve=True)
-
-    arm = compose_config(["experiment=stall_ablation", "+arm=v2", "agent=polo_r"])
-    proto = compose_config(["experiment=stall_ablation", "protocol=v2", "agent=polo_r"])
+    arm = compose_config(["experiment=stall_ablation", f"+arm={arm_name}", f"agent={agent}"])
+    proto = compose_config(["experiment=stall_ablation", f"protocol={protocol}", f"agent={agent}"])
     for node in ("agent", "mapper"):
         assert OmegaConf.to_container(arm[node], resolve=True) == \
-            OmegaConf.to_container(proto[node], resolve=True)
+            OmegaConf.to_container(proto[node], resolve=True), node
+
+
+def test_protocol_v1_is_the_default():
     v1 = compose_config(["agent=polo_r"])
     assert not v1.agent.approach_guard and v1.mapper.checked_for_good is None
+    assert v1.agent.planner.resolution == 0.1
+    assert compose_config(["agent=polo_r", "protocol=v3"]).agent.planner.resolution == 0.05

@@ -32,7 +32,9 @@ checked_for_good: ${protocol.checked_for_good}  # m: a surface seen this close w
                         # (null: today's model, where farther frames can raise it again)
 checked_rule: ${protocol.checked_rule}     # floor: a checked voxel stays at p_min (a goal detection un-checks it);
                         # no_far_raise: only evidence that would raise it without a goal detection is
-                        # refused, close misses and detections count as unchecked (robust to detector misses)
+                        # refused, close misses and detections count as unchecked (robust to detector misses);
+                        # seen_close: a voxel that never had a goal detection is checked when seen this close
+                        # (at most the prior, far views no longer raise it); a goal detection un-checks it for good
 goal_support_px: 3        # "X on Y": goal pixels count only within this many pixels of a receptacle pixel (0 = off)
 likelihood:
   # p(v | o_t) = g(s_goal, s_recp, d)

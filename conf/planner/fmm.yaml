@@ -1,6 +1,6 @@
 # Geodesic planner on the agent's own 2D map (Fast Marching Method, scikit-fmm).
 _target_: polo.planning.planner.GeodesicPlanner
-resolution: 0.1                       # m, planning cell (multiple of the mapper's 5 cm)
+resolution: ${protocol.planner_resolution}  # m, planning cell (multiple of the mapper's 5 cm)
 robot_radius: ${sim.robot_radius}     # m, obstacle inflation
 inflation_margin: 0.03                # m, extra clearance
 margin: 1.5                           # m, planning window beyond the known map

@@ -9,3 +9,4 @@ approach_guard: false           # agent.*: keep approaching a found voxel while 
 checked_for_good: null         # mapper: m within which a look without a goal detection checks a surface
 checked_rule: floor            # mapper: floor | no_far_raise
 elevation_deg: null            # scorers with a ray set (polo, polo_r, polo_exact, gain): null = all
+planner_resolution: 0.1        # planner: m per planning cell (the mapper's 2D map is 0.05)

@@ -200,7 +200,13 @@ class Voxel3DMapper:
         # and goal detections count as they do unchecked. Under "no_far_raise" a voxel becomes
         # checked only when a frame within checked_for_good lowered it (the likelihood's close
         # look), so a surface first seen from farther can still become promising.
-        check_choice(k + "checked_rule", checked_rule, ("floor", "no_far_raise"))
+        # "seen_close": a voxel that never had a goal detection and is hit from within
+        # checked_for_good by a frame without one is checked: its p drops to at most the prior
+        # (no longer promising) and far views no longer raise it; a goal detection un-checks it
+        # for good (from then on it follows the likelihood, as under "no_far_raise"). The
+        # authors' permanent check for surfaces that never showed the goal, robust to a noisy
+        # detector's misses on the goal itself.
+        check_choice(k + "checked_rule", checked_rule, ("floor", "no_far_raise", "seen_close"))
         self.checked_rule = str(checked_rule)
         self.dl_max = float(logit(p_max)) - self.l0
         self.dl_cap = float(logit(min(no_goal_cap, 1 - 1e-12))) - self.l0
@@ -243,6 +249,9 @@ class Voxel3DMapper:
         self._colmax = np.full((self.ny, self.nx), -np.inf, np.float32)
         self._colarg = np.full((self.ny, self.nx), -1, np.int16)
         self._checked = np.zeros(self.nz * self.ny * self.nx, np.bool_)  # checked_for_good flags
+        # checked_rule "seen_close": voxels that ever had a goal detection (never checked again)
+        self._goal_seen = (np.zeros(self.nz * self.ny * self.nx, np.bool_)
+                           if self.checked_rule == "seen_close" else None)
         self._bbox = np.array([self.ny, -1, self.nx, -1], np.int64)
         self._camera = camera
         self.task = task
@@ -372,6 +381,13 @@ class Voxel3DMapper:
             held = self._checked[vox]
             delta = np.where(held & (delta > 0), 0.0, delta)
             self._checked[vox[no_goal & (delta < 0) & (dd <= self.checked_for_good)]] = True
+        elif self.checked_for_good is not None and self.checked_rule == "seen_close":
+            self._goal_seen[vox[~no_goal]] = True
+            self._checked[vox[~no_goal]] = False
+            close = no_goal & (dd <= self.checked_for_good)
+            self._checked[vox[close & ~self._goal_seen[vox]]] = True
+            held = self._checked[vox]
+            delta = np.where(held & (delta > 0), 0.0, delta)
         K.apply_prob(
             self._dprob.reshape(-1),
             vox,
@@ -386,6 +402,10 @@ class Voxel3DMapper:
         )
         if self.checked_for_good is not None and self.checked_rule == "floor":
             self._keep_checked(vox, dd, no_goal)
+        elif self.checked_for_good is not None and self.checked_rule == "seen_close":
+            held = vox[self._checked[vox]]  # checked: at most the prior (not promising)
+            dp = self._dprob.reshape(-1)
+            dp[held] = np.minimum(dp[held], np.float32(0.0))
 
     def _keep_checked(self, vox: np.ndarray, dist: np.ndarray, no_goal: np.ndarray) -> None:
         """``checked_for_good``: flag the voxels hit from within the distance without a goal

@@ -13,12 +13,13 @@ import math
 from collections import defaultdict
 
 from polo.metrics.paired import paired_difference
-from polo.metrics.search import search_metrics
+from polo.metrics.search import EXHAUSTED_FRACTION, search_metrics
 from polo.metrics.sightings import FAILURE_KINDS, failure_kind
 
 ARM_ORDER = ("baseline", "passage", "look", "checked", "elevation", "wide", "replan", "combined",
              "nav", "hold", "nav_hold", "nav_hold_elev",
-             "nav_hold_guard", "v2")
+             "nav_hold_guard", "v2", "fine", "nav_hold_guard_fine", "v3", "fbe_v3", "seen", "v4",
+             "net_v4", "fbe_v4")
 
 
 def _group(records: list[dict]) -> dict[tuple[str, str], dict[str, dict[str, dict]]]:
@@ -51,6 +52,8 @@ def ablation_rows(records: list[dict], baseline: str = "baseline") -> list[dict]
             row = {"agent": agent, "detector": det, "arm": arm, "n": len(recs),
                    "success": sum(succ.values()) / max(len(recs), 1),
                    "stalled": int(sum(stall.values())),
+                   "trapped": sum(x["stall_kind"] == "trapped" for x in m),
+                   "exhausted": sum(x["stall_kind"] == "exhausted" for x in m),
                    "timeout": sum(x["outcome"] == "timeout" for x in m),
                    "spl": sum(float(r["spl"]) for r in recs) / max(len(recs), 1),
                    "e_d": (sum(float(r["explored_area"]) for r in recs)
@@ -76,7 +79,10 @@ def ablation_markdown(rows: list[dict], title: str = "Stall ablation") -> str:
              "paired differences with Newcombe 95% intervals and exact McNemar p; E/D is the "
              "ratio of sums (m² per m). Failures (records with goal sightings): the goal never in "
              "view / never within 1.5 m / seen within 1.5 m but never detected / detected and "
-             "still failed (polo.metrics.sightings).", "",
+             "still failed (polo.metrics.sightings). Stalled (trapped / exhausted), where the "
+             "records carry the house's floor area: a stall that began with less than "
+             f"{100 * EXHAUSTED_FRACTION:.0f}% of the floor explored / with at least that much "
+             "(polo.metrics.search.stall_kind).", "",
              "| Agent | Detector | Arm | n | Success % | Δ success (pp) [95%] | p | Stalled | "
              "Δ stalled (pp) | p | Timeouts | SPL | E/D | Explored @500 (m²) | "
              "Failures: unseen / not close / missed / detected |",
@@ -95,8 +101,11 @@ def ablation_markdown(rows: list[dict], title: str = "Stall ablation") -> str:
         dt, pt = d(r.get("vs_stalled"))
         f = r.get("failures")
         fk = " / ".join(str(f[k]) for k in FAILURE_KINDS) if f else "-"
+        st = str(r["stalled"])
+        if r.get("trapped", 0) + r.get("exhausted", 0):
+            st += f" ({r['trapped']} / {r['exhausted']})"
         lines.append(f"| {r['agent']} | {r['detector']} | {r['arm']} | {r['n']} | "
-                     f"{100 * r['success']:.1f} | {ds} | {ps} | {r['stalled']} | {dt} | {pt} | "
+                     f"{100 * r['success']:.1f} | {ds} | {ps} | {st} | {dt} | {pt} | "
                      f"{r['timeout']} | {r['spl']:.3f} | {r['e_d']:.2f} | "
                      f"{r['explored_at_500']:.1f} | {fk} |")
     return "\n".join(lines) + "\n"

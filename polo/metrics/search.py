@@ -8,6 +8,11 @@ From one episode's record (``explored_curve``, ``success``, ``called_stop``, ``s
   A failed STOP of a record without ``stop_reason`` counts as ``wrong_stop``.
 * ``longest_no_gain``: the longest stretch of steps in which the explored area grew by less than
   :data:`STALL_GAIN` (1 m^2); the episode *stalled* when it is at least :data:`STALL_STEPS` (300).
+* ``stall_kind`` of a stalled episode with ``floor_area`` (the house's floor, m^2): ``trapped``
+  when the stall began with less than :data:`EXHAUSTED_FRACTION` of the floor explored (the
+  search stopped reaching new space), ``exhausted`` when it began with at least that much (the
+  house was seen and the agent searches it again: a goal in view that the detector missed, or a
+  false detection); ``None`` otherwise (records without ``floor_area`` do not say).
 * ``explored_at_<t>``: explored area (m^2) at steps 250, 500 and 1000 (the last value held after
   an early STOP).
 * success by the goal's geodesic distance from the start, in :data:`DISTANCE_BINS`.
@@ -21,6 +26,7 @@ import numpy as np
 
 STALL_GAIN = 1.0  # m^2: less new explored area than this is no gain
 STALL_STEPS = 300  # a no-gain stretch this long is a stall
+EXHAUSTED_FRACTION = 0.85  # a stall that began with this much of the floor explored: exhausted
 AREA_STEPS = (250, 500, 1000)
 DISTANCE_BINS = (0.0, 6.0, 10.0, 14.0, math.inf)  # m, geodesic start-goal distance
 OUTCOMES = ("success", "wrong_stop", "gave_up", "timeout")
@@ -36,6 +42,26 @@ def longest_no_gain(curve, gain: float = STALL_GAIN) -> int:
         return 0
     last = np.searchsorted(c, c + gain - 1e-12, side="left") - 1  # last j with c[j] < c[i]+gain
     return int(np.max(last - np.arange(c.size)))
+
+
+def stall_start(curve, gain: float = STALL_GAIN) -> int:
+    """The step at which ``curve``'s longest no-gain stretch (:func:`longest_no_gain`) begins."""
+    c = np.maximum.accumulate(np.asarray(curve, dtype=float))
+    if c.size < 2:
+        return 0
+    last = np.searchsorted(c, c + gain - 1e-12, side="left") - 1
+    return int(np.argmax(last - np.arange(c.size)))
+
+
+def stall_kind(record: dict, longest: int | None = None) -> str | None:
+    """``trapped`` / ``exhausted`` for a stalled record with ``floor_area``, else None."""
+    curve = record.get("explored_curve") or []
+    floor = record.get("floor_area")
+    longest = longest_no_gain(curve) if longest is None else longest
+    if longest < STALL_STEPS or not floor:
+        return None
+    at = float(np.maximum.accumulate(np.asarray(curve, dtype=float))[stall_start(curve)])
+    return "exhausted" if at >= EXHAUSTED_FRACTION * float(floor) else "trapped"
 
 
 def explored_at(curve, step: int) -> float:
@@ -72,7 +98,7 @@ def search_metrics(record: dict) -> dict:
     curve = record.get("explored_curve") or []
     longest = longest_no_gain(curve)
     return {"outcome": outcome(record), "longest_no_gain": longest,
-            "stalled": longest >= STALL_STEPS,
+            "stalled": longest >= STALL_STEPS, "stall_kind": stall_kind(record, longest),
             **{f"explored_at_{t}": explored_at(curve, t) for t in AREA_STEPS}}
 
 
@@ -83,6 +109,8 @@ def summarise(records: list[dict]) -> dict:
     ms = [search_metrics(r) for r in records]
     out: dict = {"n": n, "outcomes": {o: sum(m["outcome"] == o for m in ms) for o in OUTCOMES},
                  "stalled": sum(m["stalled"] for m in ms),
+                 **{f"stalled_{k}": sum(m["stall_kind"] == k for m in ms)
+                    for k in ("trapped", "exhausted")},
                  "longest_no_gain_median": float(np.median([m["longest_no_gain"] for m in ms]))
                  if ms else float("nan")}
     for t in AREA_STEPS:
@@ -102,6 +130,12 @@ def summarise(records: list[dict]) -> dict:
     return out
 
 
+def _kinds(s: dict) -> str:
+    """`` (trapped t / exhausted e)`` where the records say (``floor_area``), else ``""``."""
+    t, e = s.get("stalled_trapped", 0), s.get("stalled_exhausted", 0)
+    return f" ({t} trapped / {e} exhausted)" if t + e else ""
+
+
 def outcomes_markdown(rows, name) -> list[str]:
     """The table's outcome section: one line per row (``rows`` of :mod:`polo.metrics.table`,
     ``name(row)`` its display name)."""
@@ -111,7 +145,10 @@ def outcomes_markdown(rows, name) -> list[str]:
     lines = ["", "## Outcomes and stalls", "",
              f"Why each episode ended, and whether the search stalled: a stall is a stretch of at "
              f"least {STALL_STEPS} steps gaining less than {STALL_GAIN:g} m² of explored area "
-             "(longest no-gain stretch: median steps). Explored area: mean m² at the step "
+             "(longest no-gain stretch: median steps); where records carry the house's floor "
+             f"area, a stall is *trapped* when it began with less than "
+             f"{100 * EXHAUSTED_FRACTION:.0f}% of the floor explored, else *exhausted*. "
+             "Explored area: mean m² at the step "
              "(held after a STOP). Success by the goal's geodesic distance from the start: "
              "successes / episodes. A failed STOP of a record without its stop reason counts as "
              "a wrong STOP.", "",
@@ -125,7 +162,7 @@ def outcomes_markdown(rows, name) -> list[str]:
         n = max(s["n"], 1)
         by = s["success_by_distance"]
         cells = [name(r), str(s["n"]), *(f"{o[k]} ({100 * o[k] / n:.0f}%)" for k in OUTCOMES),
-                 f"{s['stalled']} ({100 * s['stalled'] / n:.0f}%)",
+                 f"{s['stalled']} ({100 * s['stalled'] / n:.0f}%)" + _kinds(s),
                  f"{s['longest_no_gain_median']:.0f}",
                  *(f"{s[f'explored_at_{t}']:.1f}" for t in AREA_STEPS),
                  *(f"{by[b]['successes']} / {by[b]['n']}" if b in by else "-" for b in bins)]
@@ -138,6 +175,8 @@ def csv_fields(records: list[dict]) -> dict:
     s = summarise(records)
     out = {f"outcome_{k}": s["outcomes"][k] for k in OUTCOMES}
     out["stalled"] = s["stalled"]
+    out["stalled_trapped"] = s["stalled_trapped"]
+    out["stalled_exhausted"] = s["stalled_exhausted"]
     out["longest_no_gain_median"] = s["longest_no_gain_median"]
     out.update({f"explored_at_{t}": round(s[f"explored_at_{t}"], 4) for t in AREA_STEPS})
     for b, v in s["success_by_distance"].items():
@@ -145,6 +184,7 @@ def csv_fields(records: list[dict]) -> dict:
     return out
 
 
-CSV_FIELDS = ([f"outcome_{k}" for k in OUTCOMES] + ["stalled", "longest_no_gain_median"]
+CSV_FIELDS = ([f"outcome_{k}" for k in OUTCOMES]
+              + ["stalled", "stalled_trapped", "stalled_exhausted", "longest_no_gain_median"]
               + [f"explored_at_{t}" for t in AREA_STEPS]
               + [f"success_{distance_bin(lo)}m" for lo in DISTANCE_BINS[:-1]])

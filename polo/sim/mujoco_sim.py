@@ -156,6 +156,11 @@ class MujocoHouseSim:
     def house_for_seed(self, house_seed: int) -> House:
         return self.houses.load(house_seed).compiled.house
 
+    def floor_area(self, house_seed: int) -> float:
+        """The floor area (m^2) of house ``house_seed``, as records' ``floor_area`` gives it."""
+        st = self.houses.load(house_seed)
+        return round(float(st.floor.sum()) * st.grid.resolution ** 2, 3)
+
     def episodes(self, split: str, count: int | None = None) -> list[EpisodeSpec]:
         """Deterministic episodes of a split (:meth:`EpisodeDataset.episodes`)."""
         return self.dataset.episodes(split, count)
