@@ -57,6 +57,8 @@ NEUTRAL_KEYS = {
     "agent.scorer.elevation_deg": None,
     "mapper.checked_for_good": None,
     "mapper.checked_rule": "floor",
+    "agent.spent_gain": None,
+    "agent.spent_radius": 0.75,
 }
 
 

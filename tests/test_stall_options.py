@@ -342,10 +342,12 @@ def test_approach_guard_blocks_passages_then_rejects_a_target_it_cannot_get_clos
 @pytest.mark.parametrize("arm_name,protocol,agent", [
     ("v2", "v2", "polo_r"), ("nav_hold_guard", "v2", "polonet"),
     ("v3", "v3", "polo_r"), ("nav_hold_guard_fine", "v3", "polonet"), ("fbe_v3", "v3", "fbe"),
-    ("v4", "v4", "polo_r"), ("net_v4", "v4", "polonet"), ("fbe_v4", "v4", "fbe")])
+    ("v4", "v4", "polo_r"), ("net_v4", "v4", "polonet"), ("fbe_v4", "v4", "fbe"),
+    ("v5", "v5", "polo_r"), ("net_v5", "v5", "polonet"), ("fbe_v4", "v5", "fbe")])
 def test_the_protocol_arms_are_their_protocols(arm_name, protocol, agent):
     """arm v2 / v3 = protocol=v2 / v3 for POLo-R; nav_hold_guard / nav_hold_guard_fine the same
-    for POLoNet (its full ray set), fbe_v3 = v3 for FBE (which never looks around)."""
+    for POLoNet (its full ray set), fbe_v3 / fbe_v4 = v3 / v4 for FBE (which never looks around;
+    v5's spent goals are the scorer agents')."""
     from omegaconf import OmegaConf
 
     arm = compose_config(["experiment=stall_ablation", f"+arm={arm_name}", f"agent={agent}"])
@@ -360,3 +362,50 @@ def test_protocol_v1_is_the_default():
     assert not v1.agent.approach_guard and v1.mapper.checked_for_good is None
     assert v1.agent.planner.resolution == 0.1
     assert compose_config(["agent=polo_r", "protocol=v3"]).agent.planner.resolution == 0.05
+
+
+# -- agent.spent_gain ---------------------------------------------------------------------------
+class _NearIsBest:
+    """A scorer that, as POLoNet's learned floor does, predicts more exploration gain close to the
+    room's centre (10 within 1 m of it) than anywhere else (4), whatever the map says."""
+
+    uses_beta = True
+
+    def select_candidates(self, mask, rng):
+        return np.argwhere(mask)
+
+    def sums(self, grid, candidates):
+        x, y = grid.grid.cell_to_world(candidates[:, 0], candidates[:, 1])
+        explore = np.where(np.hypot(x, y) < 1.0, 10.0, 4.0)
+        return explore, np.zeros(len(candidates))
+
+
+class _ScoredRoom(_OpenRoom):
+    def scoring_grid(self, center_x, center_y, size=192):
+        from polo.types import GridSpec2D, ScoringGrid
+
+        g = GridSpec2D(-3.0, -3.0, 0.1, 60, 60)
+        return ScoringGrid(state=np.ones((15, 60, 60), np.int8),
+                           prob=np.zeros((15, 60, 60), np.float32), grid=g)
+
+
+@pytest.mark.parametrize("spent_gain", [None, 0.5])
+def test_spent_goals_end_the_loop_of_visits_that_observe_nothing(spent_gain):
+    """Every visit in the fully explored room adds no area. Without spent goals the agent keeps
+    choosing cells near the centre, where its scorer predicts gain; with them each visited cell's
+    surroundings stop being goals and it leaves for the rest of the room within a few visits."""
+    ag = make("agent", ["agent=polo_r"], scorer=_NearIsBest(), spent_gain=spent_gain,
+              lazy_rescore=0, look_around="none")
+    ag.reset(None, CAM)
+    maps, pose = _ScoredRoom(), Pose(0.0, 0.0, 0.0)
+    far = []
+    for _ in range(8):
+        pmap = ag._planning_map(maps, pose)
+        goal = ag.select_goal(maps, pose, pmap,
+                              ag.planner.distance_field(pmap, ag._robot_cell(pmap, pose)))
+        far.append(math.hypot(*goal) >= 1.0)
+        ag._goal = np.asarray(goal)
+        pose = Pose(goal[0], goal[1], 0.0)  # reached
+    assert any(far) == (spent_gain is not None)
+    if spent_gain is not None:
+        assert len(ag._spent) >= 2

@@ -387,8 +387,17 @@ class ScorerAgent(MapAgent):
         return bool(self.scorer.uses_beta)
 
     def __init__(self, *, scorer, beta: float, grid_size: int, min_goal_distance: float,
-                 switch_margin: float, lazy_rescore: int, **kwargs):
+                 switch_margin: float, lazy_rescore: int, spent_gain: float | None,
+                 spent_radius: float, **kwargs):
         super().__init__(**kwargs)
+        if spent_gain is not None:
+            check_range("agent.spent_gain", spent_gain, 0, lo_open=True)
+        check_range("agent.spent_radius", spent_radius, 0)
+        # a goal reached whose visit (the walk there and the look around) added less explored
+        # area than this (m^2) is spent: candidates within spent_radius of it are not goals from
+        # then on. None: off (goals the score keeps predicting gain at are chosen again and again)
+        self.spent_gain = None if spent_gain is None else float(spent_gain)
+        self.spent_radius = float(spent_radius)
         check_range("agent.beta", beta, 0)
         check_range("agent.grid_size", grid_size, 8)
         check_range("agent.switch_margin", switch_margin, 0)
@@ -412,6 +421,28 @@ class ScorerAgent(MapAgent):
     def reset(self, task: Task, camera: CameraSpec) -> None:
         super().reset(task, camera)
         self._scored = None  # last full scoring: (t, world x, world y, explore, exploit)
+        self._spent: list[np.ndarray] = []
+        self._visit: tuple[np.ndarray, float] | None = None  # (last goal, explored m^2 then)
+
+    @staticmethod
+    def _explored_m2(maps) -> float:
+        explored, g = maps.explored_2d()
+        return float(np.count_nonzero(explored)) * g.resolution ** 2
+
+    def _spend(self, maps, pose: Pose) -> None:
+        """``spent_gain``: the last goal, if the robot reached it and its visit added less
+        explored area than ``spent_gain``, joins the spent goals."""
+        if self.spent_gain is None:
+            return
+        area = self._explored_m2(maps)
+        if self._visit is not None:
+            goal, before = self._visit
+            reached = math.hypot(goal[0] - pose.x, goal[1] - pose.y) <= max(self.goal_reached,
+                                                                              0.5)
+            if reached and area - before < self.spent_gain:
+                self._spent.append(goal)
+        self._visit = None
+        self._area_now = area
 
     def _combine(self, explore, exploit, path_cost):
         """eq. 3 with this agent's beta and lambda (every scorer's ``score``; the one-sum
@@ -463,6 +494,13 @@ class ScorerAgent(MapAgent):
         return float(bx), float(by)
 
     def select_goal(self, maps, pose, pmap, from_robot):
+        goal = self._select_goal(maps, pose, pmap, from_robot)
+        if goal is not None and self.spent_gain is not None:
+            self._visit = (np.asarray(goal, dtype=float), self._area_now)
+        return goal
+
+    def _select_goal(self, maps, pose, pmap, from_robot):
+        self._spend(maps, pose)
         grid = maps.scoring_grid(pose.x, pose.y, self.grid_size)
         g = grid.grid
         explored, egrid = maps.explored_2d()
@@ -476,6 +514,8 @@ class ScorerAgent(MapAgent):
         seen[inside] = explored[ey[inside], ex[inside]]
         ok = np.isfinite(cost) & seen & (np.hypot(cx - pose.x, cy - pose.y)
                                          >= self.min_goal_distance) & ~self._near_bad_goal(cx, cy)
+        if self._spent:
+            ok &= ~self._near(self._spent, cx, cy, self.spent_radius)
         if (self.lazy_rescore and self._scored is not None
                 and self._t - self._scored[0] < self.replan_every):
             goal = self._lazy_goal(grid, ok, cost)

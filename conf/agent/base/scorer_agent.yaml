@@ -19,6 +19,8 @@ grid_size: 192            # scoring grid cells per side (10 cm)
 min_goal_distance: 0.5    # m, candidates closer than this are not goals
 switch_margin: 0.2        # keep the current goal unless a candidate scores this much higher
 lazy_rescore: 16          # a goal reached between full scorings re-scores only the 16 best cached candidates (0 = off)
+spent_gain: ${protocol.spent_gain}  # m^2: a reached goal whose visit added less explored area is spent (null = off)
+spent_radius: 0.75        # m, candidates this close to a spent goal are not goals
 block_stalled_passage: ${protocol.block_stalled_passage}  # true: the progress watchdog also blocks the passage it gave up on
 approach_guard: ${protocol.approach_guard}  # keep approaching a found voxel while p >= p_stop (else: the most probable)
 look_around: ${protocol.look_around}  # none | start | goals: a full turn at the start (and on each reached goal)

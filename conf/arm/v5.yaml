@@ -1,0 +1,10 @@
+# @package _global_
+# Stall-ablation arm: everything of conf/protocol/v5.yaml (v4 with spent goals), set on the
+# components so that it sweeps beside the other arms (a test keeps the two equal).
+defaults:
+  - v4
+  - spent
+  - _self_
+runner:
+  labels:
+    arm: v5
