@@ -1,8 +1,8 @@
 # @package _global_
 # Stall-ablation arm: protocol v5 for POLoNet (whose network keeps its full ray set until it is
-# relabelled): net_v4 with spent goals.
+# relabelled): nav_hold_guard_fine with spent goals.
 defaults:
-  - net_v4
+  - nav_hold_guard_fine
   - spent
   - _self_
 runner:
