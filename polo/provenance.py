@@ -59,6 +59,8 @@ NEUTRAL_KEYS = {
     "mapper.checked_rule": "floor",
     "agent.spent_gain": None,
     "agent.spent_radius": 0.75,
+    "planner.fine_clearance": False,
+    "agent.planner.fine_clearance": False,
 }
 
 

@@ -134,7 +134,8 @@ def _drive(nav, g, planner, pose, goal_xy, steps=300, radius=0.17):
     pmap = planner.planning_map(nav, g, np.ones_like(nav), pose)
     d = planner.distance_field(pmap, planner.sources_near(pmap, np.array([goal_xy]), 0.3))
     for _ in range(steps):
-        a, _ = choose_action(d, pmap.grid, pose)
+        fine = None if pmap.fine_free is None else (pmap.fine_free, pmap.fine_grid)
+        a, _ = choose_action(d, pmap.grid, pose, clearance=fine)
         if a == Action.STOP:
             break
         if a == Action.MOVE_FORWARD:
@@ -154,10 +155,38 @@ def test_a_narrow_passage_is_followed_at_the_maps_resolution(yaw_deg):
     """A 0.55 m corridor (a robot-centre band of 0.21 m): pooled to 10 cm cells and inflated, the
     planner keeps one free cell across it, plans through it, and the follower, whose headings are
     the start yaw plus multiples of 30 degrees, finds no step that stays on that cell and stops
-    in front of it (protocol v1/v2). Planning at the map's 5 cm (protocol v3) it gets through."""
+    in front of it (protocol v1/v2). Planning at the map's 5 cm (protocol v3) it gets through;
+    so it does planning on 10 cm cells pooled from the 5 cm clearance, its steps checked on the
+    robot's disc at 5 cm (``fine_clearance``, protocol v6: a quarter of the FMM cells)."""
     nav, g = _corridor(0.55)
     start = Pose(1.2, 2.0, math.radians(yaw_deg))
     coarse = _drive(nav, g, make("planner", resolution=0.1), start, (5.0, 2.0))
     fine = _drive(nav, g, make("planner", resolution=0.05), start, (5.0, 2.0))
+    pooled = _drive(nav, g, make("planner", resolution=0.1, fine_clearance=True), start,
+                    (5.0, 2.0))
     assert coarse.x < 2.5  # the trap: stuck at the corridor's mouth (x = 2 m)
-    assert fine.x > 4.5  # through, in room B
+    assert fine.x > 4.5 and pooled.x > 4.5  # through, in room B
+
+
+def test_fine_clearance_pools_the_fine_free_cells_and_checks_steps_on_them():
+    nav, g = _room()
+    pose = Pose(1.0, 1.0, 0.0)
+    pm = make("planner", resolution=0.1, fine_clearance=True).planning_map(
+        nav, g, np.ones_like(nav), pose)
+    assert pm.fine_grid.resolution == 0.05 and pm.fine_free.shape == (2 * pm.free.shape[0],
+                                                                      2 * pm.free.shape[1])
+    # planned on: 10 cm cells with a 5 cm cell clear of the walls by the disc + margin
+    fine = make("planner", resolution=0.05).planning_map(nav, g, np.ones_like(nav), pose).free
+    ny, nx = pm.free.shape
+    assert (pm.free == fine.reshape(ny, 2, nx, 2).any(axis=(1, 3))).all()
+    # stepped on: the 5 cm cells where the robot's disc clears the walls (no margin)
+    disc = make("planner", resolution=0.05, inflation_margin=0.0).planning_map(
+        nav, g, np.ones_like(nav), pose).free
+    assert (pm.fine_free == disc).all() and disc.sum() > fine.sum()
+    # a step whose end leaves the clearance is not usable, even where the coarse field is finite
+    field = np.zeros(pm.free.shape)
+    blocked_ahead = pm.fine_free.copy()
+    iy, ix = pm.fine_grid.world_to_cell(1.2, 1.0)
+    blocked_ahead[iy - 1: iy + 2, ix - 1: ix + 2] = False
+    a, v = choose_action(field, pm.grid, pose, clearance=(blocked_ahead, pm.fine_grid))
+    assert a != Action.MOVE_FORWARD or not math.isfinite(v)

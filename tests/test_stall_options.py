@@ -343,7 +343,8 @@ def test_approach_guard_blocks_passages_then_rejects_a_target_it_cannot_get_clos
     ("v2", "v2", "polo_r"), ("nav_hold_guard", "v2", "polonet"),
     ("v3", "v3", "polo_r"), ("nav_hold_guard_fine", "v3", "polonet"), ("fbe_v3", "v3", "fbe"),
     ("v4", "v4", "polo_r"), ("net_v4", "v4", "polonet"), ("fbe_v4", "v4", "fbe"),
-    ("v5", "v5", "polo_r"), ("net_v5", "v5", "polonet"), ("fbe_v3", "v5", "fbe")])
+    ("v5", "v5", "polo_r"), ("net_v5", "v5", "polonet"), ("fbe_v3", "v5", "fbe"),
+    ("v6", "v6", "polo_r"), ("net_v6", "v6", "polonet"), ("fbe_v6", "v6", "fbe")])
 def test_the_protocol_arms_are_their_protocols(arm_name, protocol, agent):
     """arm v2 / v3 = protocol=v2 / v3 for POLo-R; nav_hold_guard / nav_hold_guard_fine the same
     for POLoNet (its full ray set), fbe_v3 / fbe_v4 = v3 (and v5) / v4 for FBE (which never looks

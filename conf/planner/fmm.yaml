@@ -4,3 +4,4 @@ resolution: ${protocol.planner_resolution}  # m, planning cell (multiple of the 
 robot_radius: ${sim.robot_radius}     # m, obstacle inflation
 inflation_margin: 0.03                # m, extra clearance
 margin: 1.5                           # m, planning window beyond the known map
+fine_clearance: ${protocol.fine_clearance}  # true: inflate at the map's 5 cm, plan on pooled cells, check steps at 5 cm

@@ -12,3 +12,4 @@ checked_rule: no_far_raise
 elevation_deg: [-57.1, -2.9]
 planner_resolution: 0.1
 spent_gain: null
+fine_clearance: false

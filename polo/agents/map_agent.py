@@ -174,9 +174,11 @@ class MapAgent:
     def _follow(self, pmap: PlanningMap, field: np.ndarray, pose: Pose) -> Action:
         # escape local minima of the sampled field by moving on; after repeated trouble around
         # one goal, drop it (see act)
+        clearance = None if pmap.fine_free is None else (pmap.fine_free, pmap.fine_grid)
         action, _ = choose_action(field, pmap.grid, pose, step=self.forward_step,
                                   turn_deg=self.turn_deg,
-                                  blocked=self._bump_memory.blocked(pose), escape=True)
+                                  blocked=self._bump_memory.blocked(pose), escape=True,
+                                  clearance=clearance)
         return action
 
     @staticmethod

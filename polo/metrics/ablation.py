@@ -19,7 +19,8 @@ from polo.metrics.sightings import FAILURE_KINDS, failure_kind
 ARM_ORDER = ("baseline", "passage", "look", "checked", "elevation", "wide", "replan", "combined",
              "nav", "hold", "nav_hold", "nav_hold_elev",
              "nav_hold_guard", "v2", "fine", "nav_hold_guard_fine", "v3", "fbe_v3", "seen", "v4",
-             "net_v4", "fbe_v4", "spent", "v5", "net_v5")
+             "net_v4", "fbe_v4", "spent", "v5", "net_v5",
+             "coarse_fine", "v6", "net_v6", "fbe_v6")
 
 
 def _group(records: list[dict]) -> dict[tuple[str, str], dict[str, dict[str, dict]]]:

@@ -24,6 +24,15 @@ def sample_field(field: np.ndarray, grid: GridSpec2D, x, y) -> np.ndarray:
     return out
 
 
+def sample_mask(mask: np.ndarray, grid: GridSpec2D, x, y) -> np.ndarray:
+    """``mask`` at world points (nearest cell); outside the grid -> False."""
+    iy, ix = grid.world_to_cell(x, y)
+    inside = grid.contains(iy, ix)
+    out = np.zeros(np.shape(x), dtype=bool)
+    out[inside] = mask[iy[inside], ix[inside]]
+    return out
+
+
 def _turn_toward(heading: int, n: int) -> Action:
     """The turn toward relative heading index ``heading`` of ``n`` (left up to half a turn)."""
     return Action.TURN_LEFT if heading <= n // 2 else Action.TURN_RIGHT
@@ -40,11 +49,14 @@ def choose_action(
     tolerance: float = 1e-3,
     blocked: set[int] | None = None,
     escape: bool = False,
+    clearance: tuple[np.ndarray, GridSpec2D] | None = None,
 ) -> tuple[Action, float]:
     """Best discrete action to descend ``field`` from ``pose``; returns (action, best value).
 
     A heading is usable when the field is finite at every sample along its forward step (the
-    field is inf on untraversable cells). Ties keep the current heading (no dithering).
+    field is inf on untraversable cells) and, with ``clearance`` (a bool mask and its grid, finer
+    than the field's: :attr:`polo.planning.planner.PlanningMap.fine_free`), every sample lies on
+    a clear cell of it. Ties keep the current heading (no dithering).
     """
     n = max(1, int(round(360.0 / turn_deg)))
     k = np.arange(n)
@@ -53,7 +65,11 @@ def choose_action(
     xs = pose.x + np.cos(yaws)[:, None] * t[None, :]
     ys = pose.y + np.sin(yaws)[:, None] * t[None, :]
     vals = sample_field(field, grid, xs, ys)  # [n, samples]
-    end = np.where(np.isfinite(vals).all(axis=1), vals[:, -1], np.inf)
+    ok = np.isfinite(vals)
+    if clearance is not None:
+        mask, cgrid = clearance
+        ok &= sample_mask(mask, cgrid, xs, ys)
+    end = np.where(ok.all(axis=1), vals[:, -1], np.inf)
     if blocked:
         end[[b % n for b in blocked]] = np.inf
     here = float(sample_field(field, grid, np.array([pose.x]), np.array([pose.y]))[0])
@@ -66,7 +82,7 @@ def choose_action(
         # obstacle inside its inflation margin). Head for the way out: the heading whose step
         # stays finite longest (bump-blocked ones excluded), lower field value on ties; only
         # when every heading is infinite from the first sample, rotate to look around.
-        run = np.cumprod(np.isfinite(vals), axis=1).sum(axis=1).astype(float)
+        run = np.cumprod(ok, axis=1).sum(axis=1).astype(float)
         if blocked:
             run[[b % n for b in blocked]] = 0
         if run.max() == 0:

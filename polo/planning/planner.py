@@ -25,6 +25,11 @@ class PlanningMap:
 
     free: np.ndarray  # bool [Y, X]: the robot centre may be here
     grid: GridSpec2D
+    # GeodesicPlanner.fine_clearance: the map's own cells where the robot's disc clears every
+    # obstacle, on which the follower checks its steps (``free`` is then the pooling of the fine
+    # clearance with the margin: a coarse cell with any such fine cell)
+    fine_free: np.ndarray | None = None
+    fine_grid: GridSpec2D | None = None
 
 
 class GeodesicPlanner:
@@ -35,6 +40,12 @@ class GeodesicPlanner:
         robot_radius: obstacles are inflated by this (m).
         inflation_margin: extra clearance (m) on top of the radius.
         margin: the planning window extends this far (m) beyond the known map.
+        fine_clearance: inflate obstacles at the map's own resolution (not on the pooled cells)
+            and plan on the coarse cells any of whose fine cells is free; the follower then checks
+            its steps on the fine cells where the robot's disc clears every obstacle
+            (:attr:`PlanningMap.fine_free`, no margin). Pooled first, a
+            passage 0.5-0.6 m wide keeps one coarse cell that no 30-degree heading's step stays
+            on; planning at the fine resolution itself costs about four times the FMM time.
     """
 
     def __init__(
@@ -44,6 +55,7 @@ class GeodesicPlanner:
         robot_radius: float,
         inflation_margin: float,
         margin: float,
+        fine_clearance: bool = False,
     ):
         check_range("planner.resolution", resolution, 0, lo_open=True)
         check_range("planner.robot_radius", robot_radius, 0)
@@ -53,6 +65,7 @@ class GeodesicPlanner:
         self.robot_radius = robot_radius
         self.inflation_margin = inflation_margin
         self.margin = margin
+        self.fine_clearance = bool(fine_clearance)
 
     # ------------------------------------------------------------------------------------------
     def planning_map(
@@ -97,7 +110,6 @@ class GeodesicPlanner:
         crop = navigable[cy0:cy1, cx0:cx1]
         ny, nx = crop.shape[0] // f, crop.shape[1] // f
         crop = crop[: ny * f, : nx * f]
-        blocked = ~crop.reshape(ny, f, nx, f).all(axis=(1, 3))
         grid = GridSpec2D(
             origin_x=nav_grid.origin_x + cx0 * nav_grid.resolution,
             origin_y=nav_grid.origin_y + cy0 * nav_grid.resolution,
@@ -105,22 +117,39 @@ class GeodesicPlanner:
             ny=ny,
             nx=nx,
         )
+        if self.fine_clearance and f > 1:
+            fine_grid = GridSpec2D(grid.origin_x, grid.origin_y, nav_grid.resolution,
+                                   ny * f, nx * f)
+            fine = self._clearance(~crop, fine_grid, pose, bumps)
+            free = fine.reshape(ny, f, nx, f).any(axis=(1, 3))
+            # the follower's steps: the robot's disc clear of every obstacle (no margin)
+            disc = self._clearance(~crop, fine_grid, pose, bumps, margin=0.0)
+            return PlanningMap(free=free, grid=grid, fine_free=disc, fine_grid=fine_grid)
+        blocked = ~crop.reshape(ny, f, nx, f).all(axis=(1, 3))
+        return PlanningMap(free=self._clearance(blocked, grid, pose, bumps), grid=grid)
+
+    def _clearance(self, blocked: np.ndarray, grid: GridSpec2D, pose: Pose,
+                   bumps: np.ndarray | None, margin: float | None = None) -> np.ndarray:
+        """Cells of ``grid`` farther than robot radius + ``margin`` (default the inflation
+        margin) from every blocked cell and bump (the robot's own disc is never walled in)."""
+        ny, nx = grid.shape
+        blocked = blocked.copy()
         if bumps is not None and len(bumps):
             by, bx = grid.world_to_cell(bumps[:, 0], bumps[:, 1])
             ok = grid.contains(by, bx)
             blocked[by[ok], bx[ok]] = True
-        radius = self.robot_radius + self.inflation_margin
+        radius = self.robot_radius + (self.inflation_margin if margin is None else margin)
         if blocked.any():
-            dist = ndimage.distance_transform_edt(~blocked) * self.resolution
+            dist = ndimage.distance_transform_edt(~blocked) * grid.resolution
             free = dist > radius
         else:
             free = np.ones_like(blocked)
         # the robot is where it is: never let inflation wall it in
         ry, rx = grid.world_to_cell(pose.x, pose.y)
         yy, xx = np.ogrid[:ny, :nx]
-        near = (yy - ry) ** 2 + (xx - rx) ** 2 <= (self.robot_radius / self.resolution) ** 2
+        near = (yy - ry) ** 2 + (xx - rx) ** 2 <= (self.robot_radius / grid.resolution) ** 2
         free |= near & ~blocked
-        return PlanningMap(free=free, grid=grid)
+        return free
 
     # ------------------------------------------------------------------------------------------
     def distance_field(self, pmap: PlanningMap, sources: np.ndarray) -> np.ndarray:
