@@ -12,14 +12,17 @@ import sys
 from pathlib import Path
 
 
-def _floor_areas(house_seeds: list[int]) -> dict[int, float]:
-    """Floor area per house of the default simulator (generated, not rendered)."""
+def _with_floor(records: list[dict]) -> list[dict]:
+    """``records``, a missing ``floor_area`` filled from the default simulator's houses."""
+    from polo.metrics.ablation import with_floor_areas
+
+    if all(r.get("floor_area") is not None for r in records):
+        return records
     from hydra.utils import instantiate
 
     from polo.config import compose
 
-    sim = instantiate(compose([], hydra_config=False).sim)
-    return {s: sim.floor_area(s) for s in house_seeds}
+    return with_floor_areas(records, instantiate(compose([], hydra_config=False).sim).floor_area)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -48,11 +51,8 @@ def main(argv: list[str] | None = None) -> int:
     except PoloError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    missing = sorted({int(r["house_seed"]) for r in records if r.get("floor_area") is None})
-    if missing and not args.no_floor:  # records from before floor_area: from the houses
-        areas = _floor_areas(missing)
-        records = [r if r.get("floor_area") is not None
-                   else {**r, "floor_area": areas[int(r["house_seed"])]} for r in records]
+    if not args.no_floor:
+        records = _with_floor(records)
     if args.publish is not None:
         from polo.metrics.ablation import publish
 
@@ -60,6 +60,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{path}: {n} episodes")
         records = [r for f in sorted(args.publish.glob("episodes_*.jsonl.gz"))
                    for r in read_records(f)]
+        if not args.no_floor:
+            records = _with_floor(records)
         args.out = args.out or args.publish / "ablation.md"
     rows = ablation_rows(records)
     if not rows:

@@ -257,6 +257,25 @@ def test_the_ablation_table_pairs_each_arm_with_the_baseline():
     assert "| polonet | gt | passage | 6 | 100.0 | +100.0" in md
 
 
+def test_stalls_split_into_trapped_and_exhausted_with_floor_areas_filled_in():
+    from polo.metrics.ablation import ablation_markdown, ablation_rows, with_floor_areas
+
+    grow = list(np.linspace(0.0, 40.0, 100))
+    trapped, exhausted = grow + [40.0] * 400, [2 * v for v in grow] + [80.0] * 400
+    recs = [{"episode_id": f"e{i}", "agent": "polo_r", "detector": "gt", "arm": "baseline",
+             "house_seed": 7 + (i % 2), "success": 0.0, "called_stop": False, "spl": 0.0,
+             "explored_area": c[-1], "path_length": 30.0, "explored_curve": c}
+            for i, c in enumerate((trapped, exhausted, trapped))]
+    recs[2]["floor_area"] = 45.0  # recorded: kept (40 of 45 m²: exhausted)
+    filled = with_floor_areas(recs, {7: 100.0, 8: 90.0}.__getitem__)
+    assert [r["floor_area"] for r in filled] == [100.0, 90.0, 45.0]
+    assert "floor_area" not in recs[0]  # the input is not changed
+    row = ablation_rows(filled)[0]
+    assert (row["stalled"], row["trapped"], row["exhausted"]) == (3, 1, 2)
+    assert "| 3 (1 / 2) |" in ablation_markdown([row])
+    assert ablation_rows(recs)[0]["trapped"] == 0  # without floor areas: no kinds
+
+
 def test_published_ablation_records_round_trip(tmp_path):
     from polo.metrics.ablation import ablation_rows, publish
     from polo.results import read_records

@@ -112,6 +112,16 @@ def ablation_markdown(rows: list[dict], title: str = "Stall ablation") -> str:
     return "\n".join(lines) + "\n"
 
 
+def with_floor_areas(records: list[dict], floor_area) -> list[dict]:
+    """``records`` with a missing ``floor_area`` (records from before the field) set to
+    ``floor_area(house_seed)`` (a simulator's :meth:`floor_area`: the house's ground truth, so
+    the stall kinds of older records can be told); records that carry one are kept as they are."""
+    areas = {s: float(floor_area(s)) for s in sorted(
+        {int(r["house_seed"]) for r in records if r.get("floor_area") is None})}
+    return [r if r.get("floor_area") is not None
+            else {**r, "floor_area": areas[int(r["house_seed"])]} for r in records]
+
+
 def publish(records: list[dict], out_dir) -> list[tuple[str, int]]:
     """Write ``records`` (those with an arm) as ``out_dir/episodes_<agent>_<detector>_<arm>
     .jsonl.gz``, merged with an existing archive (the newer record of an episode wins), sorted by
