@@ -55,7 +55,7 @@ class GeodesicPlanner:
         robot_radius: float,
         inflation_margin: float,
         margin: float,
-        fine_clearance: bool = False,
+        fine_clearance: bool,
     ):
         check_range("planner.resolution", resolution, 0, lo_open=True)
         check_range("planner.robot_radius", robot_radius, 0)
