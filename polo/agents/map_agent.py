@@ -431,11 +431,9 @@ class ScorerAgent(MapAgent):
         explored, g = maps.explored_2d()
         return float(np.count_nonzero(explored)) * g.resolution ** 2
 
-    def _spend(self, maps, pose: Pose) -> None:
+    def _spend(self, maps, pose: Pose) -> float:
         """``spent_gain``: the last goal, if the robot reached it and its visit added less
-        explored area than ``spent_gain``, joins the spent goals."""
-        if self.spent_gain is None:
-            return
+        explored area than ``spent_gain``, joins the spent goals; the explored area now (m^2)."""
         area = self._explored_m2(maps)
         if self._visit is not None:
             goal, before = self._visit
@@ -444,7 +442,7 @@ class ScorerAgent(MapAgent):
             if reached and area - before < self.spent_gain:
                 self._spent.append(goal)
         self._visit = None
-        self._area_now = area
+        return area
 
     def _combine(self, explore, exploit, path_cost):
         """eq. 3 with this agent's beta and lambda (every scorer's ``score``; the one-sum
@@ -496,13 +494,15 @@ class ScorerAgent(MapAgent):
         return float(bx), float(by)
 
     def select_goal(self, maps, pose, pmap, from_robot):
+        if self.spent_gain is None:
+            return self._select_goal(maps, pose, pmap, from_robot)
+        area = self._spend(maps, pose)
         goal = self._select_goal(maps, pose, pmap, from_robot)
-        if goal is not None and self.spent_gain is not None:
-            self._visit = (np.asarray(goal, dtype=float), self._area_now)
+        if goal is not None:
+            self._visit = (np.asarray(goal, dtype=float), area)
         return goal
 
     def _select_goal(self, maps, pose, pmap, from_robot):
-        self._spend(maps, pose)
         grid = maps.scoring_grid(pose.x, pose.y, self.grid_size)
         g = grid.grid
         explored, egrid = maps.explored_2d()

@@ -34,23 +34,26 @@ OUTCOMES = ("success", "wrong_stop", "gave_up", "timeout")
 STOP_REASONS = {"stop": "found", "done": "nothing_left"}
 
 
+def _no_gain_runs(curve, gain: float) -> np.ndarray:
+    """Per step i, how many steps follow it gaining less than ``gain`` (empty under 2 steps)."""
+    c = np.maximum.accumulate(np.asarray(curve, dtype=float))
+    if c.size < 2:
+        return np.zeros(0, np.int64)
+    last = np.searchsorted(c, c + gain - 1e-12, side="left") - 1  # last j with c[j] < c[i]+gain
+    return last - np.arange(c.size)
+
+
 def longest_no_gain(curve, gain: float = STALL_GAIN) -> int:
     """Steps of the longest stretch of ``curve`` (explored area per step, non-decreasing) that
     gains less than ``gain``: max over i of j - i with curve[j] - curve[i] < gain."""
-    c = np.maximum.accumulate(np.asarray(curve, dtype=float))
-    if c.size < 2:
-        return 0
-    last = np.searchsorted(c, c + gain - 1e-12, side="left") - 1  # last j with c[j] < c[i]+gain
-    return int(np.max(last - np.arange(c.size)))
+    runs = _no_gain_runs(curve, gain)
+    return int(runs.max()) if runs.size else 0
 
 
 def stall_start(curve, gain: float = STALL_GAIN) -> int:
     """The step at which ``curve``'s longest no-gain stretch (:func:`longest_no_gain`) begins."""
-    c = np.maximum.accumulate(np.asarray(curve, dtype=float))
-    if c.size < 2:
-        return 0
-    last = np.searchsorted(c, c + gain - 1e-12, side="left") - 1
-    return int(np.argmax(last - np.arange(c.size)))
+    runs = _no_gain_runs(curve, gain)
+    return int(np.argmax(runs)) if runs.size else 0
 
 
 def stall_kind(record: dict, longest: int | None = None) -> str | None:

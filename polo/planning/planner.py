@@ -120,36 +120,37 @@ class GeodesicPlanner:
         if self.fine_clearance and f > 1:
             fine_grid = GridSpec2D(grid.origin_x, grid.origin_y, nav_grid.resolution,
                                    ny * f, nx * f)
-            fine = self._clearance(~crop, fine_grid, pose, bumps)
+            # planned on: the margin's clearance pooled; stepped on: the bare disc's (no margin)
+            fine, disc = self._clearance(~crop, fine_grid, pose, bumps,
+                                         margins=(self.inflation_margin, 0.0))
             free = fine.reshape(ny, f, nx, f).any(axis=(1, 3))
-            # the follower's steps: the robot's disc clear of every obstacle (no margin)
-            disc = self._clearance(~crop, fine_grid, pose, bumps, margin=0.0)
             return PlanningMap(free=free, grid=grid, fine_free=disc, fine_grid=fine_grid)
         blocked = ~crop.reshape(ny, f, nx, f).all(axis=(1, 3))
-        return PlanningMap(free=self._clearance(blocked, grid, pose, bumps), grid=grid)
+        return PlanningMap(free=self._clearance(blocked, grid, pose, bumps)[0], grid=grid)
 
     def _clearance(self, blocked: np.ndarray, grid: GridSpec2D, pose: Pose,
-                   bumps: np.ndarray | None, margin: float | None = None) -> np.ndarray:
-        """Cells of ``grid`` farther than robot radius + ``margin`` (default the inflation
-        margin) from every blocked cell and bump (the robot's own disc is never walled in)."""
+                   bumps: np.ndarray | None,
+                   margins: tuple[float, ...] | None = None) -> list[np.ndarray]:
+        """Per margin (default: the inflation margin alone), the cells of ``grid`` farther than
+        robot radius + margin from every blocked cell and bump (the robot's own disc is never
+        walled in); one distance transform serves every margin."""
         ny, nx = grid.shape
         blocked = blocked.copy()
         if bumps is not None and len(bumps):
             by, bx = grid.world_to_cell(bumps[:, 0], bumps[:, 1])
             ok = grid.contains(by, bx)
             blocked[by[ok], bx[ok]] = True
-        radius = self.robot_radius + (self.inflation_margin if margin is None else margin)
-        if blocked.any():
-            dist = ndimage.distance_transform_edt(~blocked) * grid.resolution
-            free = dist > radius
-        else:
-            free = np.ones_like(blocked)
+        dist = (ndimage.distance_transform_edt(~blocked) * grid.resolution
+                if blocked.any() else None)
         # the robot is where it is: never let inflation wall it in
         ry, rx = grid.world_to_cell(pose.x, pose.y)
         yy, xx = np.ogrid[:ny, :nx]
         near = (yy - ry) ** 2 + (xx - rx) ** 2 <= (self.robot_radius / grid.resolution) ** 2
-        free |= near & ~blocked
-        return free
+        out = []
+        for m in (self.inflation_margin,) if margins is None else margins:
+            free = np.ones_like(blocked) if dist is None else dist > self.robot_radius + m
+            out.append(free | (near & ~blocked))
+        return out
 
     # ------------------------------------------------------------------------------------------
     def distance_field(self, pmap: PlanningMap, sources: np.ndarray) -> np.ndarray:
