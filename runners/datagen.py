@@ -56,11 +56,17 @@ def promising_neighbourhood(grid: ScoringGrid, delta: float, radius: float) -> n
 
 
 def scorer_params(scorer) -> dict:
-    """The scalar attributes of a scorer (its config), for the index."""
+    """The scalar attributes of a scorer (its config; tuples of scalars such as
+    ``elevation_deg`` as lists), for the index."""
+    scalar = (int, float, str, bool, type(None))
     out = {"class": f"{type(scorer).__module__}.{type(scorer).__qualname__}"}
     for k, v in sorted(vars(scorer).items()):
-        if not k.startswith("_") and isinstance(v, (int, float, str, bool, type(None))):
+        if k.startswith("_"):
+            continue
+        if isinstance(v, scalar):
             out[k] = v
+        elif isinstance(v, (tuple, list)) and all(isinstance(e, scalar) for e in v):
+            out[k] = list(v)
     return out
 
 
@@ -221,6 +227,10 @@ class DatagenRunner:
             "promising_cells": self.promising_cells,
             "promising_radius": self.promising_radius,
             "scorer": scorer_params(self.scorer),
+            # what made the labels (read back by polo.learning.shards.read_label_config)
+            "labels": {"scorer": scorer_params(self.scorer),
+                       **({"protocol": self.config["protocol"]}
+                          if "protocol" in self.config else {})},
             "agents": [getattr(a, "name", type(a).__name__) for a in self.agents],
             "code_version": code_version(),
             "config": self.config,

@@ -239,6 +239,7 @@ class TrainRunner:
                 "precision": self.precision, "monitor": self.monitor,
                 "init_checkpoint": (display_path(self.init_checkpoint)
                                     if self.init_checkpoint else None), **asdict(self.loss),
+                "labels": self.data.label_config,
                 "config": strip_cwd(self.config)}
         out = save_checkpoint(self.output_dir / "polonet.pt", net=system.net,
                               model_kwargs=self.model_kwargs, label_scale=self.data.label_scale,

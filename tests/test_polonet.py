@@ -170,6 +170,48 @@ def test_checkpoint_round_trip(tmp_path):
     assert np.allclose(s, (e + 3 * xx) * np.exp(-0.5 * np.array([0.0, 1.0])), rtol=1e-5)
 
 
+def test_checkpoint_knows_the_ray_set_of_its_labels(tmp_path):
+    from polo.learning.checkpoint import DEFAULT_CHECKPOINT, label_elevation, resolve_checkpoint
+
+    net = make("model", ["+model=unet"], base_channels=4, depth=2)
+    cam = [-57.1, -2.9]
+    new = save_checkpoint(tmp_path / "cam.pt", net=net, model_kwargs=net.config,
+                          label_scale=[1.0, 1.0],
+                          info={"labels": {"scorer": {"elevation_deg": cam}}})
+    old = save_checkpoint(tmp_path / "old.pt", net=net, model_kwargs=net.config,
+                          label_scale=[1.0, 1.0])
+    assert label_elevation(load_checkpoint(new)[1]) == cam
+    assert label_elevation(load_checkpoint(old)[1]) is None  # made before the record: every ray
+    assert polonet_scorer(str(new)).elevation_deg == cam
+    assert make("scorer", ["+scorer=polonet"], checkpoint=str(new), num_threads=None,
+                elevation_deg=cam).elevation_deg == cam
+    for ckpt, asked in ((new, [-40.0, -2.9]), (old, cam)):
+        with pytest.raises(ConfigError, match="elevation_deg") as e:
+            make("scorer", ["+scorer=polonet"], checkpoint=str(ckpt), num_threads=None,
+                 elevation_deg=asked)
+        assert "\n" not in str(e.value) and ckpt.name in str(e.value)
+    # a bare name is a shipped file; a path (or a bare name not shipped) is taken as given
+    assert resolve_checkpoint("polonet.pt") == DEFAULT_CHECKPOINT
+    assert resolve_checkpoint(None) == DEFAULT_CHECKPOINT
+    assert resolve_checkpoint(str(new)) == str(new)
+    assert resolve_checkpoint("not_shipped.pt") == "not_shipped.pt"
+
+
+def test_label_config_of_a_split_must_be_one(tmp_path):
+    import json
+
+    from polo.errors import DataFileError
+    from polo.learning.shards import read_label_config
+
+    cfg = {"runner": {"scorer": {"elevation_deg": [-57.1, -2.9]}}, "protocol": {"x": 1}}
+    (tmp_path / "index-000-of-002.json").write_text(json.dumps({"shards": [], "config": cfg}))
+    assert read_label_config(tmp_path) == {"scorer": cfg["runner"]["scorer"], "protocol": {"x": 1}}
+    cfg2 = {"runner": {"scorer": {"elevation_deg": None}}, "protocol": {"x": 1}}
+    (tmp_path / "index-001-of-002.json").write_text(json.dumps({"shards": [], "config": cfg2}))
+    with pytest.raises(DataFileError, match="different scorers"):
+        read_label_config(tmp_path)
+
+
 def test_missing_or_corrupt_checkpoint_is_one_line(tmp_path):
     with pytest.raises(CheckpointError, match="not found.*runner=datagen") as e:
         polonet_scorer(str(tmp_path / "nope.pt"))
@@ -222,7 +264,7 @@ def test_datagen_train_eval_end_to_end(tmp_path):
     data = tmp_path / "data"
     common = ["runner.max_steps=12", "runner.snapshot_every=6", "runner.label_stride=6",
               "runner.label_cells=null", "runner.progress=false", "runner.min_labels=1"]
-    cfg = _compose(["runner=datagen", f"runner.output_dir={data}",
+    cfg = _compose(["runner=datagen", f"runner.output_dir={data}", "protocol=v2",
                     "runner.splits={train: 2, val: 0, test: 1}", *common], tmp_path / "dg")
     runner = instantiate(cfg.runner, _convert_="partial")
     # two cheap agents are enough here (the map agents need a real planner budget)
@@ -250,6 +292,12 @@ def test_datagen_train_eval_end_to_end(tmp_path):
     out = instantiate(cfg.runner, _convert_="partial").run()
     net, meta = load_checkpoint(out["checkpoint"])
     assert meta["model"]["base_channels"] == 4 and (tmp_path / "exp.pt").exists()
+    # the checkpoint names what made its labels: the datagen run's exact scorer and protocol
+    from polo.learning.checkpoint import label_elevation
+
+    labels = meta["info"]["labels"]
+    assert labels["scorer"]["class"] == "polo.scoring.polo.PoloScorer"
+    assert label_elevation(meta) == [-57.1, -2.9] == list(runner.scorer.elevation_deg)
     # a second run starts from those weights (the decision loss on, bf16 where native)
     cfg = _compose(["runner=train", f"data.data_dir={data}", "model.base_channels=4",
                     "data.batch_size=2", "runner.fast_dev_run=true", "runner.progress=false",

@@ -12,3 +12,4 @@ elevation_deg: null            # scorers with a ray set (polo, polo_r, polo_exac
 planner_resolution: 0.1        # planner: m per planning cell (the mapper's 2D map is 0.05)
 spent_gain: null               # scorer agents: m^2 below which a reached goal is spent (its surroundings no goals)
 fine_clearance: false          # planner: clearance at the map's 5 cm, FMM on the pooled cells
+polonet_checkpoint: null       # scorer=polonet: the network labelled under this protocol (null = polonet.pt)

@@ -3,7 +3,7 @@
 # each reached goal, a surface checked from within 2.5 m is no longer raised by far views (close
 # misses and goal detections still count: robust to a noisy detector's misses), and POLo's rays
 # span only the camera's elevations (30 deg tilt, 54 deg vertical field of view). POLoNet keeps
-# every elevation (conf/scorer/polonet.yaml) until it is relabelled and retrained.
+# the network labelled under v1 (every elevation); v6 ships one labelled under v6.
 block_stalled_passage: true
 look_around: goals
 approach_guard: true
@@ -13,3 +13,4 @@ elevation_deg: [-57.1, -2.9]
 planner_resolution: 0.1
 spent_gain: null
 fine_clearance: false
+polonet_checkpoint: null   # the shipped polonet.pt: labelled under v1 (every elevation); v6 has its own

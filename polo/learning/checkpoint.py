@@ -3,8 +3,9 @@
 Keys: ``format`` (``"polonet-v1"``), ``model`` (the :class:`PoloUNet` keyword arguments),
 ``state_dict``, ``label_scale`` (per-channel divisor of the labels: the network predicts
 ``sum / label_scale``; multiply to get POLo sums back), ``input_size``, ``metrics``,
-``code_version`` and free-form ``info`` (data, commands). The Lightning ``.ckpt`` files of a
-training run are for resuming; this file is what the scorer loads.
+``code_version`` and free-form ``info`` (data, commands; ``info["labels"]`` is the exact scorer
+and search protocol its training labels were made with, see :func:`label_elevation`). The
+Lightning ``.ckpt`` files of a training run are for resuming; this file is what the scorer loads.
 """
 
 from __future__ import annotations
@@ -18,8 +19,8 @@ from polo.errors import CheckpointError
 from polo.learning.unet import PoloUNet
 
 FORMAT = "polonet-v1"
-DEFAULT_CHECKPOINT = str(Path(__file__).resolve().parent.parent / "assets" / "polonet" /
-                         "polonet.pt")
+ASSETS = Path(__file__).resolve().parent.parent / "assets" / "polonet"
+DEFAULT_CHECKPOINT = str(ASSETS / "polonet.pt")
 MAKE_COMMAND = ("python run.py runner=datagen && python run.py runner=train "
                 "(see polo/assets/polonet/README.md)")
 
@@ -73,3 +74,24 @@ def load_checkpoint(path: str | Path, *, device: str = "cpu") -> tuple[PoloUNet,
                               f"{hint}") from None
     net.to(device).eval()
     return net, payload
+
+
+def resolve_checkpoint(name: str | Path | None) -> str:
+    """The file a scorer's ``checkpoint`` names: None = the shipped ``polonet.pt``; a bare file
+    name (no directory part) = that file of ``polo/assets/polonet`` when it exists there (the
+    checkpoints a protocol names); anything else = a path."""
+    if name is None or str(name) == "":
+        return DEFAULT_CHECKPOINT
+    p = Path(name)
+    if p.parent == Path(".") and not p.is_file() and (ASSETS / p.name).is_file():
+        return str(ASSETS / p.name)
+    return str(p)
+
+
+def label_elevation(meta: dict) -> list[float] | None:
+    """The elevation range ``[lowest, highest]`` (degrees) of the exact scorer's rays that made
+    a checkpoint's labels; None = every elevation (also for checkpoints that predate the
+    record: they were all labelled so)."""
+    labels = (meta.get("info") or {}).get("labels") or {}
+    elev = (labels.get("scorer") or {}).get("elevation_deg")
+    return None if elev is None else [float(e) for e in elev]

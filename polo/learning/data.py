@@ -28,7 +28,7 @@ from torch.utils.data import DataLoader, Dataset
 
 from polo.errors import ConfigError, DataFileError, check_range
 from polo.learning.augment import augment_pair
-from polo.learning.shards import read_index, read_shard
+from polo.learning.shards import read_index, read_label_config, read_shard
 
 log = logging.getLogger(__name__)
 
@@ -190,6 +190,7 @@ class PoloNetDataModule(L.LightningDataModule):
         self.train_pairs = None if train_pairs is None else int(train_pairs)
         self.seed = seed
         self.label_scale: list[float] | None = None
+        self.label_config: dict = {}  # the exact scorer and protocol of the labels (train split)
         self.splits: dict[str, PolonetPairs] = {}
 
     def _cache(self, split: str) -> str | None:
@@ -203,8 +204,12 @@ class PoloNetDataModule(L.LightningDataModule):
                 raise DataFileError(f"{self.data_dir / 'train'}: no training pairs; make them "
                                     "with python run.py runner=datagen")
             train = open_split(self.data_dir / "train", self._cache("train"))
+            self.label_config = read_label_config(self.data_dir / "train")
             n = len(train["inputs"])
             if (self.data_dir / "val").is_dir():
+                if read_label_config(self.data_dir / "val") != self.label_config:
+                    raise DataFileError(f"{self.data_dir}: its val and train pairs were "
+                                        "labelled with different scorers or protocols")
                 val = open_split(self.data_dir / "val", self._cache("val"))
                 tr_idx, val_idx = np.arange(n), np.arange(len(val["inputs"]))
             else:  # hold out whole houses

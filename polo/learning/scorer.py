@@ -7,11 +7,13 @@ One network serves every beta and lambda.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import torch
 
 from polo.errors import ConfigError, check_choice, check_range
-from polo.learning.checkpoint import DEFAULT_CHECKPOINT, load_checkpoint
+from polo.learning.checkpoint import label_elevation, load_checkpoint, resolve_checkpoint
 from polo.learning.features import polonet_input
 from polo.learning.precision import autocast
 from polo.learning.precision import resolve as resolve_precision
@@ -23,13 +25,16 @@ class PoloNetScorer:
     """Scores candidate cells of a :class:`ScoringGrid` with a trained POLoNet.
 
     Args:
-        checkpoint: a ``polonet-v1`` file (None: the one shipped in ``polo/assets/polonet``).
+        checkpoint: a ``polonet-v1`` file (None: the shipped ``polonet.pt``; a bare name: that
+            file of ``polo/assets/polonet``, see :func:`resolve_checkpoint`).
         device: torch device ("cpu", "cuda", ...).
         num_threads: torch intra-op threads to use (None: leave torch's setting alone). Note it
             is a process-wide torch setting.
         precision: ``auto`` (bf16 autocast where the device runs bf16 natively, else fp32),
             ``bf16`` or ``fp32`` (:mod:`polo.learning.precision`).
-        elevation_deg: must be None: the network's ray set is the one of its labels.
+        elevation_deg: None: the elevations of the exact score the checkpoint's labels were made
+            with (:func:`label_elevation`); a ``[lowest, highest]`` range must be that one
+            (the network cannot score another ray set: relabel and retrain for one).
     """
 
     name = "polonet"
@@ -38,19 +43,22 @@ class PoloNetScorer:
     def __init__(self, *, checkpoint: str | None, device: str, num_threads: int | None,
                  precision: str, elevation_deg: list[float] | None):
         check_choice("scorer.device", str(device).split(":")[0], ("cpu", "cuda", "mps"))
-        if elevation_deg is not None:
-            raise ConfigError("scorer.elevation_deg", "POLoNet predicts the sums of the exact "
-                              "score its labels were made with; to score over the camera's "
-                              "elevations, relabel (runner=datagen with scorer elevation_deg) "
-                              "and retrain")
         if num_threads is not None:
             check_range("scorer.num_threads", num_threads, 1)
             torch.set_num_threads(int(num_threads))
-        self.checkpoint = str(checkpoint or DEFAULT_CHECKPOINT)
+        self.checkpoint = resolve_checkpoint(checkpoint)
         self.device = torch.device(device)
         self.precision = resolve_precision(precision, self.device.type, key="scorer.precision")
         self.net, meta = load_checkpoint(self.checkpoint, device=str(self.device))
         self.meta = {k: v for k, v in meta.items() if k != "state_dict"}
+        labelled = label_elevation(meta)
+        if elevation_deg is not None and (
+                labelled is None or not np.allclose(np.asarray(elevation_deg, float), labelled)):
+            raise ConfigError("scorer.elevation_deg", f"{list(elevation_deg)} is not the ray set "
+                              f"of {Path(self.checkpoint).name}'s labels "
+                              f"({labelled or 'every elevation'}); leave it null, pick the "
+                              "checkpoint labelled so, or relabel (runner=datagen) and retrain")
+        self.elevation_deg = labelled  # what the predicted sums count (records show it)
         self.label_scale = np.asarray(meta["label_scale"], dtype=np.float32)
         self._scale_t = torch.as_tensor(self.label_scale, device=self.device).view(-1, 1, 1)
         self._last: tuple[ScoringGrid, np.ndarray] | None = None

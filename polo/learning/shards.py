@@ -72,6 +72,33 @@ def index_files(split_dir: str | Path) -> list[Path]:
     return sorted(Path(split_dir).glob("index*.json"))
 
 
+def read_label_config(split_dir: str | Path) -> dict:
+    """What made a split's labels, from its index files: ``{"scorer": <the exact scorer's
+    settings>, "protocol": <the search protocol>}`` (the index's ``labels``; for indexes written
+    before it, the scorer node and protocol of the run config they hold; empty for data older
+    still). DataFileError when the datagen jobs of one split disagree."""
+    seen: dict[str, dict] = {}
+    for f in index_files(Path(split_dir)):
+        try:
+            idx = json.loads(f.read_text())
+            labels = idx.get("labels")
+            if labels is None:
+                cfg = idx.get("config") or {}
+                scorer = (cfg.get("runner") or {}).get("scorer")
+                labels = {k: v for k, v in (("scorer", scorer), ("protocol", cfg.get("protocol")))
+                          if v is not None}
+        except (ValueError, AttributeError):
+            raise DataFileError(f"{f}: corrupt index; delete it and re-run "
+                                "runner=datagen") from None
+        seen[f.name] = labels
+    kinds = {json.dumps(v, sort_keys=True) for v in seen.values()}
+    if len(kinds) > 1:
+        raise DataFileError(f"{split_dir}: its datagen jobs labelled with different scorers or "
+                            f"protocols ({', '.join(sorted(seen))}); regenerate it with one "
+                            "command")
+    return next(iter(seen.values()), {})
+
+
 def read_index(split_dir: str | Path) -> list[dict]:
     """All shard entries of a split directory (merged over datagen jobs), in file order."""
     split_dir = Path(split_dir)
