@@ -367,11 +367,14 @@ def test_approach_guard_blocks_passages_then_rejects_a_target_it_cannot_get_clos
 def test_the_protocol_arms_are_their_protocols(arm_name, protocol, agent):
     """arm v2 / v3 = protocol=v2 / v3 for POLo-R; nav_hold_guard / nav_hold_guard_fine the same
     for POLoNet (its full ray set), fbe_v3 / fbe_v4 = v3 (and v5) / v4 for FBE (which never looks
-    around; v5's spent goals are the scorer agents')."""
+    around; v5's spent goals are the scorer agents'). POLoNet's arms keep the network labelled
+    under v1 (polonet.pt), also net_v6, where protocol v6 names the one relabelled under v6."""
     from omegaconf import OmegaConf
 
     arm = compose_config(["experiment=stall_ablation", f"+arm={arm_name}", f"agent={agent}"])
-    proto = compose_config(["experiment=stall_ablation", f"protocol={protocol}", f"agent={agent}"])
+    keep = ["agent.scorer.checkpoint=null"] if agent == "polonet" else []
+    proto = compose_config(["experiment=stall_ablation", f"protocol={protocol}", f"agent={agent}",
+                            *keep])
     for node in ("agent", "mapper"):
         assert OmegaConf.to_container(arm[node], resolve=True) == \
             OmegaConf.to_container(proto[node], resolve=True), node
