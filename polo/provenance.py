@@ -54,6 +54,7 @@ NEUTRAL_KEYS = {
     "agent.block_stalled_passage": False,
     "agent.look_around": "none",
     "agent.approach_guard": False,
+    "agent.stop_at_rejected": False,
     "agent.scorer.elevation_deg": None,
     "mapper.checked_for_good": None,
     "mapper.checked_rule": "floor",

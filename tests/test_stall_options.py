@@ -358,12 +358,33 @@ def test_approach_guard_blocks_passages_then_rejects_a_target_it_cannot_get_clos
     assert len(modes) > (APPROACH_BLOCKS + 1) * ag.progress_steps
 
 
+@pytest.mark.parametrize("stop_at_rejected", [False, True])
+def test_a_rejected_found_goal_stops_the_robot_that_comes_close_only_with_stop_at_rejected(
+        stop_at_rejected):
+    """The approach-and-stop logic is the map agents' (FBE here: exploring needs no scorer)."""
+    ag = make("agent", ["agent=fbe"], approach_guard=True, stop_at_rejected=stop_at_rejected)
+    ag.reset(None, CAM)
+    maps, pose = _OpenRoom(), Pose(0.0, 0.0, 0.0)
+    maps.goals = {(2.0, 0.0): 0.99}
+    for _ in range(200):  # the robot never moves: the approach is given up
+        _act(ag, maps, pose)
+        if ag._rejected:
+            break
+    assert len(ag._rejected) == 1
+    assert _act(ag, maps, Pose(1.0, 0.0, 0.0)).mode != "stop"  # 1 m away: beyond stop_distance
+    info = _act(ag, maps, Pose(1.4, 0.0, 0.0))  # within stop_distance (0.8 m) of the found goal
+    assert (info.mode == "stop") is stop_at_rejected
+    assert compose_config(["agent=polo_r", "protocol=v7"]).agent.stop_at_rejected
+    assert not compose_config(["agent=polonet", "protocol=v6"]).agent.stop_at_rejected
+
+
 @pytest.mark.parametrize("arm_name,protocol,agent", [
     ("v2", "v2", "polo_r"), ("nav_hold_guard", "v2", "polonet"),
     ("v3", "v3", "polo_r"), ("nav_hold_guard_fine", "v3", "polonet"), ("fbe_v3", "v3", "fbe"),
     ("v4", "v4", "polo_r"), ("net_v4", "v4", "polonet"), ("fbe_v4", "v4", "fbe"),
     ("v5", "v5", "polo_r"), ("net_v5", "v5", "polonet"), ("fbe_v3", "v5", "fbe"),
-    ("v6", "v6", "polo_r"), ("net_v6", "v6", "polonet"), ("fbe_v6", "v6", "fbe")])
+    ("v6", "v6", "polo_r"), ("net_v6", "v6", "polonet"), ("fbe_v6", "v6", "fbe"),
+    ("v7", "v7", "polo_r"), ("net_v7", "v7", "polonet"), ("fbe_v7", "v7", "fbe")])
 def test_the_protocol_arms_are_their_protocols(arm_name, protocol, agent):
     """arm v2 / v3 = protocol=v2 / v3 for POLo-R; nav_hold_guard / nav_hold_guard_fine the same
     for POLoNet (its full ray set), fbe_v3 / fbe_v4 = v3 (and v5) / v4 for FBE (which never looks

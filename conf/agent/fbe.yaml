@@ -12,6 +12,7 @@ min_frontier_distance: 1.0  # m, frontiers closer than this lie in the camera's 
 lambda_: 0.0              # unused by FBE
 block_stalled_passage: ${protocol.block_stalled_passage}  # as the scorer agents (conf/protocol/)
 approach_guard: ${protocol.approach_guard}
+stop_at_rejected: ${protocol.stop_at_rejected}
 look_around: none         # the authors' FBE never looks around, under every protocol
 forward_step: ${sim.forward_step}
 turn_deg: ${sim.turn_deg}

@@ -11,6 +11,13 @@
 # Fan a row out over jobs with episode shards (merged into one table row):
 #   python run.py experiment=paper_table 'runner.shard=range(4)' runner.num_shards=4 ...
 # A subset of rows: python run.py experiment=paper_table '+row=fbe,fbe_gt'
+#
+# The table's search protocol is v1 (conf/protocol/v1.yaml: the one its committed records were
+# made with), whatever the default; docs/search.md says what the later protocols change.
+defaults:
+  - override /protocol: v1
+  - _self_
+
 hydra:
   mode: MULTIRUN
   sweep:

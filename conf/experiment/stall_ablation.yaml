@@ -7,6 +7,12 @@
 #   python scripts/stall_ablation.py multirun/stall_ablation     # -> ablation.md
 #
 # (the elevation arm needs a scorer with a ray set: not POLoNet, whose network learned the full one)
+#
+# Every arm is protocol v1 (the baseline) plus its options, whatever the default protocol.
+defaults:
+  - override /protocol: v1
+  - _self_
+
 hydra:
   mode: MULTIRUN
   sweep:

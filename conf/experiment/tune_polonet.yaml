@@ -18,7 +18,10 @@
 # parameters: the same command resumes an interrupted study (hydra_plugins/polo_optuna_sweeper.py;
 # hydra.sweeper.n_trials=40 extends it to 40). Other launchers: hydra/launcher=slurm
 # hydra.sweeper.n_jobs=10 (trials per batch, sampled together, run at once).
+# The committed tuned row (conf/row/polonet_tuned.yaml) was tuned under search protocol v1, the
+# table's; tune under another with protocol=<v> on the command line.
 defaults:
+  - override /protocol: v1
   - override /agent: polonet
   - override /hydra/sweeper: optuna
   - override /hydra/launcher: local

@@ -70,6 +70,10 @@ class MapAgent:
         look_around: ``none`` (today's protocol: turn only before giving up), ``start`` (a full
             turn in place at the start) or ``goals`` (at the start and on reaching each goal), as
             the authors' agent looks around.
+        approach_guard: keep approaching the found voxel while its p stays >= p_stop (False:
+            always the map's most probable voxel).
+        stop_at_rejected: STOP within ``stop_distance`` of a found goal also after its approach
+            was given up (rejected); False (today's protocol): a rejected goal is ignored.
     """
 
     uses_maps = True
@@ -95,6 +99,7 @@ class MapAgent:
         block_stalled_passage: bool,
         look_around: str,
         approach_guard: bool,
+        stop_at_rejected: bool,
     ):
         check_range("agent.replan_every", replan_every, 1)
         check_range("agent.p_stop", p_stop, 0, 1, lo_open=True)
@@ -125,6 +130,10 @@ class MapAgent:
         # the map's most probable voxel (two near-certain voxels took turns as the target and
         # the robot stepped back and forth between them for 650 steps: docs/search.md)
         self.approach_guard = bool(approach_guard)
+        # a found goal the agent could not approach (rejected) still ends the episode when the
+        # robot comes within stop_distance of it (it walked past a found bowl at 0.6 m for 900
+        # steps: docs/search.md)
+        self.stop_at_rejected = bool(stop_at_rejected)
         check_choice("agent.look_around", look_around, ("none", "start", "goals"))
         self.look_around = look_around
         self._full_turn = int(round(360.0 / turn_deg))
@@ -210,6 +219,10 @@ class MapAgent:
             else:
                 self._target = None
         if target is not None and self._near(self._rejected, target[0], target[1], 0.5):
+            if self.stop_at_rejected and math.hypot(target[0] - pose.x,
+                                                    target[1] - pose.y) <= self.stop_distance:
+                self.last_info = AgentInfo(mode="stop", goal_xy=(target[0], target[1]))
+                return Action.STOP
             target = None
         if self.approach_guard:
             self._target = target
