@@ -55,6 +55,8 @@ NEUTRAL_KEYS = {
     "agent.look_around": "none",
     "agent.approach_guard": False,
     "agent.stop_at_rejected": False,
+    "agent.stop_in_view": False,
+    "sim.success_cells": "navigable",
     "agent.scorer.elevation_deg": None,
     "mapper.checked_for_good": None,
     "mapper.checked_rule": "floor",

@@ -251,6 +251,9 @@ class EpisodeTruth:
     goal_instance_ids: tuple[int, ...]
     goal_positions: np.ndarray  # (G, 3) centres of goal instances
     promising_surfaces: tuple[Surface, ...]  # top surfaces of the episode's receptacle category
+    # where a STOP succeeds when it differs from success_region (sim.success_cells=any: every
+    # cell within the distance that sees a goal, its centre navigable or not); None = the region
+    stop_region: np.ndarray | None = None
 
 
 @dataclass

@@ -454,7 +454,9 @@ def test_hydra_config_and_house_runner(tmp_path) -> None:
 
     conf = os.path.join(os.path.dirname(__file__), "..", "conf", "sim")
     with initialize_config_dir(config_dir=os.path.abspath(conf), version_base=None):
-        cfg = compose(config_name="mujoco_house", overrides=["backend=raycast"])
+        # alone, without the root config: the protocol value it interpolates given here
+        cfg = compose(config_name="mujoco_house",
+                      overrides=["backend=raycast", "success_cells=navigable"])
     sim = instantiate(cfg)
     assert isinstance(sim, MujocoHouseSim) and isinstance(sim.camera, CameraSpec)
     assert (sim.camera.width, sim.camera.height) == (120, 160)
@@ -463,3 +465,32 @@ def test_hydra_config_and_house_runner(tmp_path) -> None:
     import mujoco
 
     mujoco.MjModel.from_xml_path(out["xml"])
+
+
+def test_success_cells_any_counts_a_stop_in_reach_and_in_view_at_the_edge_of_the_free_space():
+    """val_h20005_e001 (POLo-R, gt, protocol v6) stopped 0.71 m from the book, in clear view, in
+    a 5 cm cell whose centre the robot's disc could not take: a failure under
+    ``success_cells=navigable``, a success under ``any``; the episodes and paths stay the same."""
+    from polo.metrics.episode import is_success
+
+    stop = Pose(1.0057238284792425, 5.212963787483197, 1.2180142131061338)
+    truths = {}
+    for cells in ("navigable", "any"):
+        sim = make_sim([f"sim.success_cells={cells}"])
+        ep = sim.episodes("val", 52)[51]
+        assert ep.episode_id == "val_h20005_e001"
+        sim.reset(ep)
+        truths[cells] = sim.truth
+        assert sim.in_success_region(stop) is (cells == "any")
+        assert is_success(sim.truth, stop, True) is (cells == "any")
+    old, new = truths["navigable"], truths["any"]
+    assert old.stop_region is None and np.array_equal(old.success_region, new.success_region)
+    assert np.array_equal(old.geodesic, new.geodesic)
+    assert (new.stop_region >= new.success_region).all()  # a superset, of cells in reach only
+    ry, rx = np.nonzero(new.stop_region)
+    sx, sy = new.grid.cell_to_world(ry, rx)
+    d = np.hypot(sx[:, None] - new.goal_positions[None, :, 0],
+                 sy[:, None] - new.goal_positions[None, :, 1]).min(axis=1)
+    assert d.max() <= 1.0 + 1e-9
+    with pytest.raises(ConfigError, match="sim.success_cells"):
+        make_sim(["sim.success_cells=everywhere"])

@@ -384,7 +384,8 @@ def test_a_rejected_found_goal_stops_the_robot_that_comes_close_only_with_stop_a
     ("v4", "v4", "polo_r"), ("net_v4", "v4", "polonet"), ("fbe_v4", "v4", "fbe"),
     ("v5", "v5", "polo_r"), ("net_v5", "v5", "polonet"), ("fbe_v3", "v5", "fbe"),
     ("v6", "v6", "polo_r"), ("net_v6", "v6", "polonet"), ("fbe_v6", "v6", "fbe"),
-    ("v7", "v7", "polo_r"), ("net_v7", "v7", "polonet"), ("fbe_v7", "v7", "fbe")])
+    ("v7", "v7", "polo_r"), ("net_v7", "v7", "polonet"), ("fbe_v7", "v7", "fbe"),
+    ("v8", "v8", "polo_r"), ("net_v8", "v8", "polonet"), ("fbe_v8", "v8", "fbe")])
 def test_the_protocol_arms_are_their_protocols(arm_name, protocol, agent):
     """arm v2 / v3 = protocol=v2 / v3 for POLo-R; nav_hold_guard / nav_hold_guard_fine the same
     for POLoNet (its full ray set), fbe_v3 / fbe_v4 = v3 (and v5) / v4 for FBE (which never looks
@@ -396,7 +397,7 @@ def test_the_protocol_arms_are_their_protocols(arm_name, protocol, agent):
     keep = ["agent.scorer.checkpoint=null"] if agent == "polonet" else []
     proto = compose_config(["experiment=stall_ablation", f"protocol={protocol}", f"agent={agent}",
                             *keep])
-    for node in ("agent", "mapper"):
+    for node in ("agent", "mapper", "sim"):
         assert OmegaConf.to_container(arm[node], resolve=True) == \
             OmegaConf.to_container(proto[node], resolve=True), node
 
@@ -453,3 +454,60 @@ def test_spent_goals_end_the_loop_of_visits_that_observe_nothing(spent_gain):
     assert any(far) == (spent_gain is not None)
     if spent_gain is not None:
         assert len(ag._spent) >= 2
+
+
+# -- agent.stop_in_view ---------------------------------------------------------------------------
+def _shelf_grid():
+    """A 3 x 3 m crop of 10 cm voxels: free, with a shelf board at 0.7-0.8 m over x 0.6-1.4,
+    y 1.0-2.0 (the object sits under it at (1.3, 1.5, 0.45))."""
+    from polo.types import GridSpec2D, ScoringGrid
+
+    state = np.full((15, 30, 30), ScoringGrid.FREE, np.int8)
+    state[7, 10:20, 6:14] = ScoringGrid.OCCUPIED
+    return ScoringGrid(state=state, prob=np.zeros((15, 30, 30), np.float32),
+                       grid=GridSpec2D(0.0, 0.0, 0.1, 30, 30))
+
+
+def test_line_of_sight_and_the_stand_point_that_sees_under_the_board():
+    from polo.agents.standpoint import line_of_sight, stand_point
+
+    grid, target = _shelf_grid(), np.array([1.3, 1.5, 0.45])
+    eyes = np.array([[0.7, 1.5, 1.31],    # above the board: hidden
+                     [2.1, 1.5, 1.31],    # beyond the board's open end: in view
+                     [1.3, 2.9, 1.31]])   # the far side, over the board's edge: hidden
+    assert line_of_sight(grid, eyes, target).tolist() == [False, True, False]
+    free = lambda x, y: np.asarray(x) > 0.0  # noqa: E731 - every cell
+    at = stand_point(grid, free, (0.7, 1.5), target, 1.31, reach=0.72)
+    assert at is not None and at[0] > 1.5  # on the open side, within reach
+    assert math.hypot(at[0] - 1.3, at[1] - 1.5) <= 0.72
+    assert line_of_sight(grid, [[at[0], at[1], 1.31]], target)[0]
+    assert stand_point(grid, lambda x, y: np.asarray(x) < 1.6, (0.7, 1.5), target, 1.31,
+                       reach=0.72) is None  # the open side is not free: nowhere to stand
+
+
+class _ShelfRoom(_OpenRoom):
+    """_OpenRoom with the shelf of :func:`_shelf_grid` and the found object under its board."""
+
+    def max_goal_probability(self):
+        (x, y), p = max(self.goals.items(), key=lambda kv: kv[1])
+        return p, np.array([x, y, 0.45])
+
+    def scoring_grid(self, center_x, center_y, size=192):
+        return _shelf_grid()
+
+
+@pytest.mark.parametrize("in_view", [False, True])
+def test_stop_in_view_walks_to_where_the_goal_is_in_view_before_stopping(in_view):
+    ag = make("agent", ["agent=fbe"], stop_in_view=in_view)
+    ag.reset(None, CAM)
+    maps = _ShelfRoom()
+    maps.goals = {(1.3, 1.5): 0.99}
+    info = _act(ag, maps, Pose(0.7, 1.5, 0.0))  # 0.6 m away, the board between
+    if not in_view:
+        assert info.mode == "stop"
+        return
+    assert info.mode == "approach" and info.goal_xy[0] > 1.5
+    stand = info.goal_xy
+    assert _act(ag, maps, Pose(stand[0], stand[1], 0.0)).mode == "stop"  # there: stop
+    ag.reset(None, CAM)
+    assert _act(ag, maps, Pose(2.0, 1.5, 0.0)).mode == "stop"  # in view already: stop at once

@@ -13,6 +13,7 @@ lambda_: 0.0              # unused by FBE
 block_stalled_passage: ${protocol.block_stalled_passage}  # as the scorer agents (conf/protocol/)
 approach_guard: ${protocol.approach_guard}
 stop_at_rejected: ${protocol.stop_at_rejected}
+stop_in_view: ${protocol.stop_in_view}
 look_around: none         # the authors' FBE never looks around, under every protocol
 forward_step: ${sim.forward_step}
 turn_deg: ${sim.turn_deg}

@@ -7,6 +7,8 @@ block_stalled_passage: false   # agent.*: the progress watchdog also blocks the 
 look_around: none              # scorer agents: none | start | goals (FBE never looks around)
 approach_guard: false           # agent.*: keep approaching a found voxel while its p >= p_stop
 stop_at_rejected: false        # agent.*: STOP near a found goal also after its approach was given up
+stop_in_view: false            # agent.*: STOP only where the map has the found voxel in view
+success_cells: navigable       # sim (evaluation): navigable | any, where a STOP within reach that sees the goal counts
 checked_for_good: null         # mapper: m within which a look without a goal detection checks a surface
 checked_rule: floor            # mapper: floor | no_far_raise
 elevation_deg: null            # scorers with a ray set (polo, polo_r, polo_exact, gain): null = all

@@ -8,6 +8,8 @@ block_stalled_passage: true
 look_around: goals
 approach_guard: true
 stop_at_rejected: false
+stop_in_view: false
+success_cells: navigable
 checked_for_good: 2.5
 checked_rule: no_far_raise
 elevation_deg: [-57.1, -2.9]

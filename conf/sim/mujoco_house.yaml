@@ -20,6 +20,8 @@ backend: egl                 # egl (OpenGL renderer, needs MUJOCO_GL=egl) | rayc
 render_rgb: false            # also render RGB (needs GL) for recordings
 raycast_threads: 2           # threads splitting the rays of backend=raycast
 success_distance: 1.0        # success: STOP within this horizontal distance of a goal, in view, m
+success_cells: ${protocol.success_cells}  # navigable: only in cells whose centre the robot's disc can take |
+                             # any: every cell in reach that sees the goal (the robot's own cell at the edge of the free space counts)
 min_start_distance: 3.0      # min geodesic from the start pose to the success region, m
 start_clearance: 0.25        # m, min distance from the start to any obstacle: the planner inflates
                              # obstacles by robot_radius + its margin (0.20), plus half a 0.1 m cell

@@ -18,6 +18,7 @@ import math
 import numpy as np
 from scipy import ndimage
 
+from polo.agents.standpoint import line_of_sight, stand_point
 from polo.errors import ConfigError, check_choice, check_range
 from polo.planning.follower import BumpMemory, choose_action, sample_field
 from polo.planning.planner import GeodesicPlanner, PlanningMap, descend_path
@@ -26,6 +27,8 @@ from polo.types import Action, AgentInfo, CameraSpec, MapView, Percept, Pose, Sc
 
 # approach_guard: blocked passages on the way to one found goal before it is rejected
 APPROACH_BLOCKS = 3
+# stop_in_view: steps the walk to a stand point may take before the agent stops where it is
+STAND_STEPS = 40
 
 
 class _ProgressWatch:
@@ -74,6 +77,9 @@ class MapAgent:
             always the map's most probable voxel).
         stop_at_rejected: STOP within ``stop_distance`` of a found goal also after its approach
             was given up (rejected); False (today's protocol): a rejected goal is ignored.
+        stop_in_view: within ``stop_distance`` of the found voxel, STOP only if the line from
+            the camera to it crosses no occupied voxel of the map; else walk to the nearest
+            cell within reach that has it in view first (False: STOP at once).
     """
 
     uses_maps = True
@@ -100,6 +106,7 @@ class MapAgent:
         look_around: str,
         approach_guard: bool,
         stop_at_rejected: bool,
+        stop_in_view: bool,
     ):
         check_range("agent.replan_every", replan_every, 1)
         check_range("agent.p_stop", p_stop, 0, 1, lo_open=True)
@@ -134,6 +141,9 @@ class MapAgent:
         # robot comes within stop_distance of it (it walked past a found bowl at 0.6 m for 900
         # steps: docs/search.md)
         self.stop_at_rejected = bool(stop_at_rejected)
+        # STOP only where the map has the found voxel in view: else walk to the nearest cell
+        # within stop_distance that has it (polo.agents.standpoint)
+        self.stop_in_view = bool(stop_in_view)
         check_choice("agent.look_around", look_around, ("none", "start", "goals"))
         self.look_around = look_around
         self._full_turn = int(round(360.0 / turn_deg))
@@ -164,6 +174,7 @@ class MapAgent:
         self._approach = _ProgressWatch(self.progress_distance, self.progress_steps)
         self._approach_key: tuple | None = None
         self._approach_blocks = 0
+        self._stand: tuple | None = None  # stop_in_view: (stand x, y, target x, y, since step)
         self._selection: dict | None = None  # how the last goal was chosen (AgentInfo.selection)
         self._look = self._full_turn if self.look_around != "none" else 0  # turns left to make
 
@@ -228,7 +239,11 @@ class MapAgent:
             self._target = target
         if target is not None:
             dist = math.hypot(target[0] - pose.x, target[1] - pose.y)
-            if dist <= self.stop_distance:
+            if self.stop_in_view:
+                action = self._stand_and_stop(maps, pose, target, dist)
+                if action is not None:
+                    return action
+            elif dist <= self.stop_distance:
                 self.last_info = AgentInfo(mode="stop", goal_xy=(target[0], target[1]))
                 return Action.STOP
             key = ("approach", round(target[0], 1), round(target[1], 1))
@@ -306,6 +321,51 @@ class MapAgent:
                                    selection=selection if need_new else None,
                                    **self._info_extra)
         return action
+
+    def _stand_and_stop(self, maps, pose: Pose, target: np.ndarray, dist: float):
+        """``stop_in_view``: STOP, walk toward the stand point, or None (approach as usual)."""
+        s = self._stand
+        if s is not None and math.hypot(s[2] - target[0], s[3] - target[1]) > 0.3:
+            s = self._stand = None  # another target
+        if s is None:
+            if dist > self.stop_distance:
+                return None
+            stand = self._stand_point(maps, pose, target)
+            if stand is None:  # in view from here (or nowhere near): stop as usual
+                self.last_info = AgentInfo(mode="stop", goal_xy=(target[0], target[1]))
+                return Action.STOP
+            s = self._stand = (*stand, float(target[0]), float(target[1]), self._t)
+        reached = math.hypot(s[0] - pose.x, s[1] - pose.y) <= self.goal_reached
+        if not reached and self._t - s[4] <= STAND_STEPS:
+            key = ("stand", round(s[0], 2), round(s[1], 2))
+            pmap, field = self._field(maps, pose, key, s[:2], self.goal_reached)
+            if np.isfinite(self._field_at(pmap, field, pose)):
+                action = self._follow(pmap, field, pose)
+                if action != Action.STOP:
+                    self.last_info = AgentInfo(mode="approach", goal_xy=(s[0], s[1]),
+                                               path_xy=self._path)
+                    return action
+        self.last_info = AgentInfo(mode="stop", goal_xy=(target[0], target[1]))
+        return Action.STOP  # there, out of time, or no way there: stop where it is
+
+    def _stand_point(self, maps, pose: Pose, target: np.ndarray):
+        """None when the map has ``target`` in view from the robot's camera, else the nearest
+        cell within 0.9 x stop_distance of it that has (None too when there is none)."""
+        crop = int(math.ceil(2 * (self.stop_distance + 0.3) / 0.1))
+        grid = maps.scoring_grid(float(target[0]), float(target[1]), crop)
+        eye = float(self.camera.mount_height)
+        if line_of_sight(grid, [[pose.x, pose.y, eye]], target)[0]:
+            return None
+        pmap = self._planning_map(maps, pose)
+
+        def free(x, y):
+            iy, ix = pmap.grid.world_to_cell(x, y)
+            ok = (iy >= 0) & (iy < pmap.grid.ny) & (ix >= 0) & (ix < pmap.grid.nx)
+            out = np.zeros(len(x), dtype=bool)
+            out[ok] = pmap.free[iy[ok], ix[ok]]
+            return out
+
+        return stand_point(grid, free, (pose.x, pose.y), target, eye, 0.9 * self.stop_distance)
 
     def _field(self, maps, pose, key, goal_xy, radius, pmap=None):
         """Distance field to ``goal_xy``, cached for ``field_every`` steps per goal."""

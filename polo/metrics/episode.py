@@ -13,13 +13,15 @@ METRIC_KEYS = ("success", "spl", "e_d", "cp_d", "path_length", "steps")
 
 def is_success(truth: EpisodeTruth, pose: Pose, called_stop: bool) -> bool:
     """STOP called at a pose inside the success region (within the success distance of a goal
-    instance with line of sight from the camera; the simulator rasterises that region)."""
+    instance with line of sight from the camera; the simulator rasterises that region), or
+    inside ``truth.stop_region`` where the simulator made one (``sim.success_cells=any``)."""
     if not called_stop:
         return False
     iy, ix = truth.grid.world_to_cell(pose.x, pose.y)
     if not bool(truth.grid.contains(iy, ix)):
         return False
-    return bool(truth.success_region[int(iy), int(ix)])
+    region = truth.success_region if truth.stop_region is None else truth.stop_region
+    return bool(region[int(iy), int(ix)])
 
 
 def spl(success: bool, shortest_path: float, path_length: float) -> float:

@@ -40,6 +40,7 @@ class EpisodeDataset:
         *,
         camera: CameraSpec,
         success_distance: float,
+        success_cells: str,
         min_start_distance: float,
         start_clearance: float,
         min_start_area: float,
@@ -49,6 +50,7 @@ class EpisodeDataset:
         episodes_per_house: int,
     ):
         check_range("sim.success_distance", success_distance, 0.0, 10.0, lo_open=True)
+        check_choice("sim.success_cells", success_cells, ("navigable", "any"))
         check_range("sim.min_start_distance", min_start_distance, 0.0)
         check_range("sim.start_clearance", start_clearance, houses.robot_radius, 2.0)
         check_range("sim.min_start_area", min_start_area, 0.0, 400.0)
@@ -64,6 +66,7 @@ class EpisodeDataset:
         self.houses = houses
         self.camera = camera
         self.success_distance = float(success_distance)
+        self.success_cells = success_cells
         self.min_start_distance = float(min_start_distance)
         self.start_clearance = float(start_clearance)
         self.min_start_area = float(min_start_area)
@@ -286,6 +289,7 @@ class EpisodeDataset:
             recp,
             self.camera,
             self.success_distance,
+            self.success_cells,
         )
 
 

@@ -56,6 +56,7 @@ class MujocoHouseSim:
         render_rgb: bool,
         raycast_threads: int,
         success_distance: float,
+        success_cells: str,
         min_start_distance: float,
         start_clearance: float,
         min_start_area: float,
@@ -123,6 +124,7 @@ class MujocoHouseSim:
             self.houses,
             camera=camera,
             success_distance=success_distance,
+            success_cells=success_cells,
             min_start_distance=min_start_distance,
             start_clearance=start_clearance,
             min_start_area=min_start_area,
@@ -340,11 +342,12 @@ class MujocoHouseSim:
         return self._stopped or self._step >= self.max_steps
 
     def in_success_region(self, pose: Pose | None = None) -> bool:
-        """Whether ``pose`` (default: the current pose) lies in a success-region cell."""
+        """Whether a STOP at ``pose`` (default: the current pose) would succeed."""
         p = pose or self._pose
         t = self.truth
+        region = t.success_region if t.stop_region is None else t.stop_region
         iy, ix = t.grid.world_to_cell(p.x, p.y)
-        return bool(t.grid.contains(iy, ix) and t.success_region[int(iy), int(ix)])
+        return bool(t.grid.contains(iy, ix) and region[int(iy), int(ix)])
 
     def __del__(self):
         try:

@@ -156,11 +156,18 @@ def make_episode_truth(
     receptacle_category: str,
     camera: CameraSpec,
     success_distance: float,
+    success_cells: str,
 ) -> EpisodeTruth:
-    """Ground truth of one episode (success region, geodesic field, promising surfaces)."""
+    """Ground truth of one episode (success region, geodesic field, promising surfaces).
+
+    ``success_cells``: ``navigable`` = a STOP succeeds in the success region (cells whose centre
+    is navigable); ``any`` = in every cell within the distance that sees a goal (a robot standing
+    at the edge of the free space, in a cell whose centre its disc could not take, counts; the
+    region and the geodesic field, which choose the episodes, are the same either way)."""
     house = compiled.house
     res = grid.resolution
     success = np.zeros(grid.shape, dtype=bool)
+    stop = np.zeros(grid.shape, dtype=bool) if success_cells == "any" else None
     goal_pos = np.array(
         [
             (np.asarray(house.instances[g].aabb_min) + np.asarray(house.instances[g].aabb_max)) / 2
@@ -175,13 +182,15 @@ def make_episode_truth(
         iy1, ix1 = min(int(iy1) + 1, grid.ny), min(int(ix1) + 1, grid.nx)
         yy, xx = np.mgrid[iy0:iy1, ix0:ix1]
         wx, wy = grid.cell_to_world(yy, xx)
-        cand = navigable[iy0:iy1, ix0:ix1] & (
-            (wx - c[0]) ** 2 + (wy - c[1]) ** 2 <= success_distance**2
-        )
+        near = (wx - c[0]) ** 2 + (wy - c[1]) ** 2 <= success_distance**2
+        cand = (navigable[iy0:iy1, ix0:ix1] if stop is None else np.ones_like(near)) & near
         if not cand.any():
             continue
         pts = np.stack([wx[cand], wy[cand], np.full(int(cand.sum()), camera.mount_height)], 1)
         vis = line_of_sight(compiled, c, pts, exclude_instance=g)
+        if stop is not None:
+            stop[iy0:iy1, ix0:ix1][cand] |= vis
+            vis = vis & navigable[iy0:iy1, ix0:ix1][cand]
         sub = success[iy0:iy1, ix0:ix1]
         sub[cand] |= vis
     geo = geodesic_distance(navigable, success, res)
@@ -198,6 +207,7 @@ def make_episode_truth(
         success_region=success,
         geodesic=geo,
         goal_instance_ids=tuple(goal_ids),
+        stop_region=None if stop is None else stop | success,
         goal_positions=goal_pos,
         promising_surfaces=surfaces,
     )

@@ -24,6 +24,7 @@ spent_radius: 0.75        # m, candidates this close to a spent goal are not goa
 block_stalled_passage: ${protocol.block_stalled_passage}  # true: the progress watchdog also blocks the passage it gave up on
 approach_guard: ${protocol.approach_guard}  # keep approaching a found voxel while p >= p_stop (else: the most probable)
 stop_at_rejected: ${protocol.stop_at_rejected}  # STOP near a found goal also after its approach was given up
+stop_in_view: ${protocol.stop_in_view}  # STOP only where the map has the found voxel in view (else walk to such a cell)
 look_around: ${protocol.look_around}  # none | start | goals: a full turn at the start (and on each reached goal)
 forward_step: ${sim.forward_step}
 turn_deg: ${sim.turn_deg}
