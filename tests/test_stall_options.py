@@ -257,6 +257,27 @@ def test_the_ablation_table_pairs_each_arm_with_the_baseline():
     assert "| polonet | gt | passage | 6 | 100.0 | +100.0" in md
 
 
+def test_rejudged_records_follow_the_new_success_rule():
+    from polo.metrics.ablation import rejudged
+
+    base = {"agent": "polo_r", "detector": "gt", "arm": "v8", "split": "val", "path_length": 8.0,
+            "shortest_path": 4.0, "goal_detected_frames": 5, "goal_view_frames": 9,
+            "goal_close_detected": 2, "goal_close_views": 3, "steps": 100, "stop_reason": "found"}
+    recs = [{**base, "episode_id": "a", "called_stop": True, "success": 0.0, "spl": 0.0},
+            {**base, "episode_id": "b", "called_stop": True, "success": 1.0, "spl": 0.5},
+            {**base, "episode_id": "c", "called_stop": False, "success": 0.0, "spl": 0.0,
+             "stop_reason": None, "steps": 1250}]
+    out = {r["episode_id"]: r for r in rejudged(recs, lambda r: r["episode_id"] != "b", "v7",
+                                                "navigable")}
+    assert out["a"]["success"] == 1.0 and out["a"]["spl"] == 0.5 and out["a"]["outcome"] == "success"
+    assert out["a"]["failure_kind"] is None
+    assert out["b"]["success"] == 0.0 and out["b"]["spl"] == 0.0 and out["b"]["outcome"] == "wrong_stop"
+    assert out["c"]["success"] == 0.0  # never stopped: the rule is not asked
+    assert {r["arm"] for r in out.values()} == {"v7"}
+    assert out["a"]["judged"] == {"from_arm": "v8", "success_cells": "navigable"}
+    assert recs[0]["success"] == 0.0  # the input is left as it was
+
+
 def test_stalls_split_into_trapped_and_exhausted_with_floor_areas_filled_in():
     from polo.metrics.ablation import ablation_markdown, ablation_rows, with_floor_areas
 

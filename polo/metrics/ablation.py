@@ -123,6 +123,27 @@ def with_floor_areas(records: list[dict], floor_area) -> list[dict]:
             else {**r, "floor_area": areas[int(r["house_seed"])]} for r in records]
 
 
+def rejudged(records: list[dict], succeeded, arm: str, success_cells: str) -> list[dict]:
+    """The records of one arm judged again by another success rule, as arm ``arm``: for the
+    options that change only where a STOP counts (``sim.success_cells``), the same runs give
+    both arms' numbers. ``succeeded(record) -> bool`` is the new rule (called for records that
+    STOPped); success, SPL, outcome and failure kind follow it, ``judged`` says what was done."""
+    from polo.metrics.episode import spl
+    from polo.metrics.search import outcome
+    from polo.metrics.sightings import failure_kind
+
+    out = []
+    for r in records:
+        ok = bool(r.get("called_stop")) and bool(succeeded(r))
+        new = {**r, "success": float(ok), "arm": arm,
+               "spl": spl(ok, float(r["shortest_path"]), float(r["path_length"])),
+               "judged": {"from_arm": r.get("arm"), "success_cells": success_cells}}
+        new["outcome"] = outcome(new)
+        new["failure_kind"] = failure_kind(new)
+        out.append(new)
+    return out
+
+
 def publish(records: list[dict], out_dir) -> list[tuple[str, int]]:
     """Write ``records`` (those with an arm) as ``out_dir/episodes_<agent>_<detector>_<arm>
     .jsonl.gz``, merged with an existing archive (the newer record of an episode wins), sorted by
