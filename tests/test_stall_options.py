@@ -269,9 +269,10 @@ def test_rejudged_records_follow_the_new_success_rule():
              "stop_reason": None, "steps": 1250}]
     out = {r["episode_id"]: r for r in rejudged(recs, lambda r: r["episode_id"] != "b", "v7",
                                                 "navigable")}
-    assert out["a"]["success"] == 1.0 and out["a"]["spl"] == 0.5 and out["a"]["outcome"] == "success"
-    assert out["a"]["failure_kind"] is None
-    assert out["b"]["success"] == 0.0 and out["b"]["spl"] == 0.0 and out["b"]["outcome"] == "wrong_stop"
+    a, b = out["a"], out["b"]
+    assert a["success"] == 1.0 and a["spl"] == 0.5 and a["outcome"] == "success"
+    assert a["failure_kind"] is None
+    assert b["success"] == 0.0 and b["spl"] == 0.0 and b["outcome"] == "wrong_stop"
     assert out["c"]["success"] == 0.0  # never stopped: the rule is not asked
     assert {r["arm"] for r in out.values()} == {"v7"}
     assert out["a"]["judged"] == {"from_arm": "v8", "success_cells": "navigable"}
