@@ -1,8 +1,8 @@
 """Behaviour pins: the first 60 steps of one val episode per agent, with the noisy detector.
 
 A change that moves any of them changes what the agents do: if that is intended, say so in the
-commit and re-pin; a refactor must leave them alone. Every pin is of the default config, which
-decides in fp32 on every CPU (POLoNet's ``scorer.precision: fp32``); POLoNet's bf16 decisions
+commit and re-pin; a refactor must leave them alone. The pins are of search protocol v1 (the
+paper-era tables') and of the default protocol (``DEFAULT_PINS``); both decide in fp32 on every CPU (POLoNet's ``scorer.precision: fp32``); POLoNet's bf16 decisions
 (an opt-in) have their own pin, checked where the CPU runs bf16 natively (emulated bf16 is slow
 and need not round the same). ``precision=auto`` with the bf16 detection forced off must give
 the fp32 pin, so a bf16 machine checks the fallback other machines take.
@@ -16,7 +16,8 @@ from polo.episode import run_episode
 from polo.testing import compose_config
 
 EPISODE = "val_h20000_e000"
-PINS = {
+V1 = ["protocol=v1"]
+PINS = {  # protocol v1
     "fbe": {"steps": 60, "final_pose": [5.48175, 2.122526, 3.018554],
         "explored_area": 40.495, "checked_area": 0.0, "path_length": 6.25},
     "polo_r": {"steps": 60, "final_pose": [6.222785, 4.986241, 2.494955],
@@ -28,7 +29,8 @@ PINS = {
 }
 
 
-# POLoNet deciding in bf16 (agent.scorer.precision=bf16), recorded on a CPU with AMX / AVX-512 BF16
+# POLoNet deciding in bf16 (agent.scorer.precision=bf16, protocol v1), recorded on a CPU with AMX /
+# AVX-512 BF16
 BF16_PIN = {"steps": 60, "final_pose": [5.811993, 3.374957, -2.217433],
             "explored_area": 23.17, "checked_area": 0.0, "path_length": 7.25}
 
@@ -54,14 +56,14 @@ def test_agent_behaviour_is_pinned(agent, tmp_path, monkeypatch):
 
     # the default must not depend on the CPU: pretend this one runs bf16 natively
     monkeypatch.setattr(precision, "bf16_supported", lambda device="cpu": True)
-    assert _pinned_run(agent, tmp_path) == PINS[agent]
+    assert _pinned_run(agent, tmp_path, V1) == PINS[agent]
 
 
 def test_auto_precision_without_native_bf16_gives_the_fp32_decisions(tmp_path, monkeypatch):
     from polo.learning import precision
 
     monkeypatch.setattr(precision, "bf16_supported", lambda device="cpu": False)
-    assert _pinned_run("polonet", tmp_path, ["agent.scorer.precision=auto"]) == PINS["polonet"]
+    assert _pinned_run("polonet", tmp_path, [*V1, "agent.scorer.precision=auto"]) == PINS["polonet"]
 
 
 def test_polonet_bf16_decisions_are_pinned(tmp_path):
@@ -69,4 +71,4 @@ def test_polonet_bf16_decisions_are_pinned(tmp_path):
 
     if not bf16_supported("cpu"):
         pytest.skip("this CPU has no native bf16 (AVX-512 BF16 / AMX): bf16 is emulated here")
-    assert _pinned_run("polonet", tmp_path, ["agent.scorer.precision=bf16"]) == BF16_PIN
+    assert _pinned_run("polonet", tmp_path, [*V1, "agent.scorer.precision=bf16"]) == BF16_PIN
