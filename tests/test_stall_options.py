@@ -407,16 +407,19 @@ def test_a_rejected_found_goal_stops_the_robot_that_comes_close_only_with_stop_a
     ("v5", "v5", "polo_r"), ("net_v5", "v5", "polonet"), ("fbe_v3", "v5", "fbe"),
     ("v6", "v6", "polo_r"), ("net_v6", "v6", "polonet"), ("fbe_v6", "v6", "fbe"),
     ("v7", "v7", "polo_r"), ("net_v7", "v7", "polonet"), ("fbe_v7", "v7", "fbe"),
-    ("v8", "v8", "polo_r"), ("net_v8", "v8", "polonet"), ("fbe_v8", "v8", "fbe")])
+    ("v8", "v8", "polo_r"), ("net_v8", "v8", "polonet"), ("fbe_v8", "v8", "fbe"),
+    ("net6_v6", "v6", "polonet"), ("net6_v8", "v8", "polonet")])
 def test_the_protocol_arms_are_their_protocols(arm_name, protocol, agent):
     """arm v2 / v3 = protocol=v2 / v3 for POLo-R; nav_hold_guard / nav_hold_guard_fine the same
     for POLoNet (its full ray set), fbe_v3 / fbe_v4 = v3 (and v5) / v4 for FBE (which never looks
     around; v5's spent goals are the scorer agents'). POLoNet's arms keep the network labelled
-    under v1 (polonet.pt), also net_v6, where protocol v6 names the one relabelled under v6."""
+    under v1 (polonet.pt), also net_v6, where protocol v6 names the one relabelled under v6;
+    net6_v6 / net6_v8 are those protocols with it."""
     from omegaconf import OmegaConf
 
     arm = compose_config(["experiment=stall_ablation", f"+arm={arm_name}", f"agent={agent}"])
-    keep = ["agent.scorer.checkpoint=null"] if agent == "polonet" else []
+    keep = (["agent.scorer.checkpoint=null"]
+            if agent == "polonet" and not arm_name.startswith("net6") else [])
     proto = compose_config(["experiment=stall_ablation", f"protocol={protocol}", f"agent={agent}",
                             *keep])
     for node in ("agent", "mapper", "sim"):

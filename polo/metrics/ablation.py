@@ -21,7 +21,8 @@ ARM_ORDER = ("baseline", "passage", "look", "checked", "elevation", "wide", "rep
              "nav_hold_guard", "v2", "fine", "nav_hold_guard_fine", "v3", "fbe_v3", "seen", "v4",
              "net_v4", "fbe_v4", "spent", "v5", "net_v5",
              "coarse_fine", "v6", "net_v6", "fbe_v6", "rejected_stop", "v7", "net_v7", "fbe_v7",
-             "in_view", "success_any", "v8", "net_v8", "fbe_v8")
+             "in_view", "success_any", "v8", "net_v8", "fbe_v8",
+             "relabelled", "net6_v6", "net6_v8")
 
 
 def _group(records: list[dict]) -> dict[tuple[str, str], dict[str, dict[str, dict]]]:
