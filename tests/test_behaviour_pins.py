@@ -2,10 +2,11 @@
 
 A change that moves any of them changes what the agents do: if that is intended, say so in the
 commit and re-pin; a refactor must leave them alone. The pins are of search protocol v1 (the
-paper-era tables') and of the default protocol (``DEFAULT_PINS``); both decide in fp32 on every CPU (POLoNet's ``scorer.precision: fp32``); POLoNet's bf16 decisions
-(an opt-in) have their own pin, checked where the CPU runs bf16 natively (emulated bf16 is slow
-and need not round the same). ``precision=auto`` with the bf16 detection forced off must give
-the fp32 pin, so a bf16 machine checks the fallback other machines take.
+paper-era tables') and of the default protocol (``DEFAULT_PINS``); both decide in fp32 on every
+CPU (POLoNet's ``scorer.precision: fp32``). POLoNet's bf16 decisions (an opt-in) have their own
+pin, checked where the CPU runs bf16 natively (emulated bf16 is slow and need not round the
+same). ``precision=auto`` with the bf16 detection forced off must give the fp32 pin, so a bf16
+machine checks the fallback other machines take.
 """
 
 from __future__ import annotations
