@@ -10,7 +10,8 @@ defaults:
   - recorder: none
   - logger: none
   - runner: eval
-  - protocol: v1   # the search protocol (conf/protocol/): v1 = the paper-era tables'
+  - protocol: v8   # the search protocol (conf/protocol/): v1 = the paper-era tables', v8 = the stall
+                   # ablation's (docs/search.md); experiment=paper_table keeps v1 until Table II is re-run
   - _self_
   - experiment: null
 

@@ -16,12 +16,12 @@ from polo.testing import compose_config, config_node  # noqa: E402
 EASY = ["detector=gt", "sim.min_rooms=3", "sim.max_rooms=3", "sim.min_receptacles=6",
         "sim.clutter=false"]
 AGENTS = ["fbe", "max_coverage", "max_prob", "polo_2d", "polo_r", "polo_exact", "polonet"]
-# Deciding in fp32 (the default on every CPU), POLoNet's goals in this house lie beyond a gap the
-# planner counts as passable and the follower cannot take: under today's protocol the robot
-# shuttles between two cells in front of it for the rest of the episode (a stall). With
-# agent.block_stalled_passage the watchdog blocks the gap, not only the goal; the option is off by
-# default until the stall ablation adopts it (docs/results/stall_ablation).
-EXTRA = {"polonet": ["agent.block_stalled_passage=true"]}
+# Every agent finds the object under the default protocol. Under protocol v1 (the paper-era
+# tables'), deciding in fp32, POLoNet's goals in this house lie beyond a gap the planner counts as
+# passable and the follower cannot take: the robot shuttles between two cells in front of it for
+# the rest of the episode (a stall). With agent.block_stalled_passage the watchdog blocks the gap,
+# not only the goal (docs/search.md); the case checks that the option acts.
+EXTRA = {"polonet": ["protocol=v1", "agent.block_stalled_passage=true"]}
 
 
 def build(agent, tmp_path, extra=()):

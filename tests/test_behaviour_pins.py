@@ -29,6 +29,17 @@ PINS = {  # protocol v1
         "explored_area": 46.6575, "checked_area": 0.0, "path_length": 6.75},
 }
 
+DEFAULT_PINS = {  # the default protocol (v8), POLoNet's checkpoint polonet_protocol_v6.pt
+    "fbe": {"steps": 60, "final_pose": [7.489419, 6.40982, -2.741032],
+        "explored_area": 44.2275, "checked_area": 0.0, "path_length": 5.837498},
+    "polo_r": {"steps": 60, "final_pose": [1.913658, 3.605133, 2.494955],
+        "explored_area": 58.7625, "checked_area": 0.0, "path_length": 6.0},
+    "polonet": {"steps": 60, "final_pose": [5.702516, 0.660948, -0.123038],
+        "explored_area": 57.1, "checked_area": 0.0, "path_length": 6.248793},
+    "max_coverage": {"steps": 60, "final_pose": [2.765531, 0.654723, 0.924159],
+        "explored_area": 50.9775, "checked_area": 0.0, "path_length": 5.25},
+}
+
 
 # POLoNet deciding in bf16 (agent.scorer.precision=bf16, protocol v1), recorded on a CPU with AMX /
 # AVX-512 BF16
@@ -58,6 +69,14 @@ def test_agent_behaviour_is_pinned(agent, tmp_path, monkeypatch):
     # the default must not depend on the CPU: pretend this one runs bf16 natively
     monkeypatch.setattr(precision, "bf16_supported", lambda device="cpu": True)
     assert _pinned_run(agent, tmp_path, V1) == PINS[agent]
+
+
+@pytest.mark.parametrize("agent", sorted(DEFAULT_PINS))
+def test_agent_behaviour_under_the_default_protocol_is_pinned(agent, tmp_path, monkeypatch):
+    from polo.learning import precision
+
+    monkeypatch.setattr(precision, "bf16_supported", lambda device="cpu": True)
+    assert _pinned_run(agent, tmp_path) == DEFAULT_PINS[agent]
 
 
 def test_auto_precision_without_native_bf16_gives_the_fp32_decisions(tmp_path, monkeypatch):

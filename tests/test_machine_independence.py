@@ -193,7 +193,8 @@ def test_options_at_their_neutral_value_are_not_part_of_a_runs_identity(tmp_path
 
     from polo.provenance import NEUTRAL_KEYS, config_hash, strip_config
 
-    cfg = OmegaConf.to_container(compose_config(["agent=polo_r"], tmp_path), resolve=True)
+    cfg = OmegaConf.to_container(compose_config(["agent=polo_r", "protocol=v1"], tmp_path),
+                                 resolve=True)  # v1: every option at its neutral value
     cfg.pop("hydra")
     older = strip_config(cfg)  # as a config written before the options existed
     assert "block_stalled_passage" not in older["agent"]

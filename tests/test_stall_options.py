@@ -427,11 +427,21 @@ def test_the_protocol_arms_are_their_protocols(arm_name, protocol, agent):
             OmegaConf.to_container(proto[node], resolve=True), node
 
 
-def test_protocol_v1_is_the_default():
-    v1 = compose_config(["agent=polo_r"])
+def test_protocol_v8_is_the_default_and_the_paper_table_keeps_v1():
+    v8 = compose_config(["agent=polonet"])
+    assert v8.agent.approach_guard and v8.agent.stop_at_rejected and v8.agent.spent_gain == 0.5
+    assert v8.sim.success_cells == "any" and v8.agent.planner.fine_clearance
+    assert v8.agent.scorer.checkpoint == "polonet_protocol_v6.pt"
+    assert v8.mapper.checked_rule == "no_far_raise"
+    v1 = compose_config(["agent=polo_r", "protocol=v1"])
     assert not v1.agent.approach_guard and v1.mapper.checked_for_good is None
-    assert v1.agent.planner.resolution == 0.1
+    assert v1.agent.planner.resolution == 0.1 and v1.sim.success_cells == "navigable"
     assert compose_config(["agent=polo_r", "protocol=v3"]).agent.planner.resolution == 0.05
+    for exp in (["experiment=paper_table", "+row=polonet_b5"], ["experiment=stall_ablation"],
+                ["experiment=tune_polonet"]):
+        cfg = compose_config(exp)
+        assert cfg.agent.look_around == "none" and cfg.sim.success_cells == "navigable", exp
+        assert cfg.agent.scorer.get("checkpoint") is None, exp  # the v1-labelled network
 
 
 # -- agent.spent_gain ---------------------------------------------------------------------------
