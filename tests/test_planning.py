@@ -160,8 +160,10 @@ def test_a_narrow_passage_is_followed_at_the_maps_resolution(yaw_deg):
     robot's disc at 5 cm (``fine_clearance``, protocol v6: a quarter of the FMM cells)."""
     nav, g = _corridor(0.55)
     start = Pose(1.2, 2.0, math.radians(yaw_deg))
-    coarse = _drive(nav, g, make("planner", resolution=0.1), start, (5.0, 2.0))
-    fine = _drive(nav, g, make("planner", resolution=0.05), start, (5.0, 2.0))
+    coarse = _drive(nav, g, make("planner", resolution=0.1, fine_clearance=False), start,
+                    (5.0, 2.0))
+    fine = _drive(nav, g, make("planner", resolution=0.05, fine_clearance=False), start,
+                  (5.0, 2.0))
     pooled = _drive(nav, g, make("planner", resolution=0.1, fine_clearance=True), start,
                     (5.0, 2.0))
     assert coarse.x < 2.5  # the trap: stuck at the corridor's mouth (x = 2 m)

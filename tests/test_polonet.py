@@ -89,9 +89,13 @@ def test_dihedral_group_and_translation():
 
 
 @pytest.mark.skipif(not HAVE_SCORER, reason="polo.scoring.polo (exact POLo) not available yet")
-def test_rotation_augmentation_commutes_with_exact_polo():
+@pytest.mark.parametrize("elevation", [None, [-57.1, -2.9]])
+def test_rotation_augmentation_commutes_with_exact_polo(elevation):
     """Rotating the map by 90 degrees rotates the exact labels (the ray set is symmetric under
-    quarter turns: exact); mirroring mirrors them up to the ray discretisation (< 0.5%)."""
+    quarter turns: exact), for every elevation and for the camera's (protocol v1 / v6 labels);
+    mirroring mirrors them up to the ray discretisation: < 0.5% per cell with every elevation;
+    with the camera's fewer, shallower rays the sparse exploitation sums move more (one cell of
+    33 by 43% here, 2.3% over all), the exploration sums stay within 0.5%."""
     g = _grid(48)
     cand = navigable_cells(g, stride=3)
     assert len(cand) > 10
@@ -99,7 +103,7 @@ def test_rotation_augmentation_commutes_with_exact_polo():
     mask[cand[:, 0], cand[:, 1]] = True
     for n_azimuth, ks, rtol in ((64, (1, 2, 3), 1e-9), (640, (4, 5), 5e-3)):
         scorer = make("scorer", ["+scorer=polo"], n_azimuth=n_azimuth, n_elevation=8,
-                      range_m=3.0)
+                      range_m=3.0, elevation_deg=elevation)
         e, x = scorer.sums(g, cand)
         lab = np.zeros((2, 48, 48))
         lab[0, cand[:, 0], cand[:, 1]], lab[1, cand[:, 0], cand[:, 1]] = e, x
@@ -111,7 +115,12 @@ def test_rotation_augmentation_commutes_with_exact_polo():
             assert np.array_equal(gk.state, aug["input"])
             ek, xk = scorer.sums(gk, np.argwhere(aug["mask"]))
             np.testing.assert_allclose(ek, aug["label"][0][aug["mask"]], rtol=rtol, atol=1e-9)
-            np.testing.assert_allclose(xk, aug["label"][1][aug["mask"]], rtol=rtol, atol=1e-6)
+            want = aug["label"][1][aug["mask"]]
+            if elevation is None or k < 4:
+                np.testing.assert_allclose(xk, want, rtol=rtol, atol=1e-6)
+            else:
+                off = np.abs(xk - want) > rtol * np.abs(want) + 1e-6
+                assert off.sum() <= 1 and np.abs(xk - want).sum() <= 0.03 * want.sum()
 
 
 # -- network, training system, checkpoint -------------------------------------------------------

@@ -258,9 +258,10 @@ def test_visibility_agrees_with_open3d():
 
 
 def test_ray_set_coverage_against_exact_line_of_sight():
-    """The default ray set sees nearly every voxel an exact centre line of sight sees."""
+    """The ray set over every elevation (protocol v1's) sees nearly every voxel an exact centre
+    line of sight sees (the camera's elevations see fewer by design: tests/test_stall_options)."""
     grid = room(n=30)
-    scorer = polo(range_m=3.0)  # scorer=polo's 640 x 64 rays
+    scorer = polo(range_m=3.0, elevation_deg=None)  # scorer=polo's 640 x 64 rays
     cands = np.array([[15, 15], [6, 24]])
     vis = fast_visible(scorer, grid, cands)
     for i, (iy, ix) in enumerate(cands):

@@ -109,8 +109,9 @@ def test_the_trace_records_every_selection_and_what_it_observed(tmp_path):
     from polo.trace import calibration, read_trace
 
     run_dir = tmp_path / "run"
+    # protocol v1: no look-around, so the first goal is chosen at step 0
     r = subprocess.run([sys.executable, "run.py", "agent=polo_r", "runner.episodes=1",
-                        "runner.max_steps=60", "runner.trace=true", "detector=gt",
+                        "runner.max_steps=60", "runner.trace=true", "detector=gt", "protocol=v1",
                         f"hydra.run.dir={run_dir}"], cwd=ROOT, capture_output=True, text=True,
                        timeout=300)
     assert r.returncode == 0, r.stderr[-2000:]
@@ -129,7 +130,8 @@ def test_the_trace_records_every_selection_and_what_it_observed(tmp_path):
     # the trace is only an observer: the same episode without it is the same episode
     plain = tmp_path / "plain"
     r = subprocess.run([sys.executable, "run.py", "agent=polo_r", "runner.episodes=1",
-                        "runner.max_steps=60", "detector=gt", f"hydra.run.dir={plain}"],
+                        "runner.max_steps=60", "detector=gt", "protocol=v1",
+                        f"hydra.run.dir={plain}"],
                        cwd=ROOT, capture_output=True, text=True, timeout=300)
     other = json.loads((plain / "episodes.jsonl").read_text().splitlines()[0])
     for k in ("final_pose", "explored_curve", "path_length", "success"):

@@ -132,7 +132,7 @@ def test_camera_elevations_count_fewer_voxels_and_bad_ranges_are_refused():
 
     grid, nav = synthetic_house_grid(seed=1, size=96)
     cand = np.argwhere(nav)[::97][:12]
-    full = make("scorer", ["+scorer=polo"])
+    full = make("scorer", ["+scorer=polo"], elevation_deg=None)
     cam = make("scorer", ["+scorer=polo"], elevation_deg=[-57.1, -2.9])
     kw = dict(n_azimuth=full.n_azimuth, n_elevation=64, range_m=full.range_m,
               camera_height=full.camera_height, resolution=grid.grid.resolution,
@@ -154,7 +154,7 @@ def _episode(agent, overrides, steps):
 
     from polo.episode import run_episode
 
-    cfg = compose_config([f"agent={agent}", "detector=gt", *overrides])
+    cfg = compose_config([f"agent={agent}", "detector=gt", "protocol=v1", *overrides])
     sim = instantiate(cfg.sim)
     ag = instantiate(cfg.agent)
     modes = []
