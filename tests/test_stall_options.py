@@ -1,4 +1,4 @@
-"""The search-protocol options measured against stalls (all off by default, today's protocol):
+"""The search-protocol options measured against stalls (all off under protocol v1):
 agent.block_stalled_passage, agent.look_around, mapper.checked_for_good / checked_rule,
 scorer.elevation_deg."""
 

@@ -68,15 +68,15 @@ class MapAgent:
         bad_goal_radius: candidates this close to a goal the watchdog dropped are not goals.
         block_stalled_passage: when the watchdog drops a goal, also block (as a bump) the planned
             path one step beyond the closest point the robot reached, so that the planner stops
-            routing every later goal through a gap the follower cannot take (False: today's
-            protocol, the goal alone is dropped).
-        look_around: ``none`` (today's protocol: turn only before giving up), ``start`` (a full
+            routing every later goal through a gap the follower cannot take (False: protocol
+            v1, the goal alone is dropped).
+        look_around: ``none`` (protocol v1: turn only before giving up), ``start`` (a full
             turn in place at the start) or ``goals`` (at the start and on reaching each goal), as
             the authors' agent looks around.
         approach_guard: keep approaching the found voxel while its p stays >= p_stop (False:
             always the map's most probable voxel).
         stop_at_rejected: STOP within ``stop_distance`` of a found goal also after its approach
-            was given up (rejected); False (today's protocol): a rejected goal is ignored.
+            was given up (rejected); False (protocol v1): a rejected goal is ignored.
         stop_in_view: within ``stop_distance`` of the found voxel, STOP only if the line from
             the camera to it crosses no occupied voxel of the map; else walk to the nearest
             cell within reach that has it in view first (False: STOP at once).

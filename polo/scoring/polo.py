@@ -136,7 +136,7 @@ class PoloScorer:
         backend: "numba" (CPU kernel) or "torch" (vectorised, runs on ``device``).
         device: torch device for the torch backend.
         torch_chunk: candidates per torch batch (memory ~ 10 MB x n_azimuth / 64 per candidate).
-        elevation_deg: None (today's protocol: a panoramic camera seeing every elevation from -90
+        elevation_deg: None (protocol v1: a panoramic camera seeing every elevation from -90
             to +90 degrees) or ``[lowest, highest]``: only the elevations the robot's camera can
             cover (``[-57.1, -2.9]`` for the 30 degree tilt and 54 degree vertical field of view),
             so voxels the camera never observes (above it) count in no candidate's sums.
