@@ -2,7 +2,11 @@
 # POLoNet data at scale, one deterministic, resumable command (re-run = resume; same command on
 # any machine = the same pairs). Writes $D/{val,test,train}; see polo/assets/polonet/README.md.
 #
-#   scripts/polonet_data.sh [DATA_DIR] [JOBS]       (defaults: outputs/polonet_data_v3, 2)
+#   scripts/polonet_data.sh [DATA_DIR] [JOBS]       (defaults: outputs/polonet_data_v6, 2)
+#
+# The labels and rollouts follow the default search protocol (v8, whose labels are v6's); the
+# shipped checkpoints were made with DATAGEN_EXTRA="protocol=v6 ..." and "protocol=v1"
+# (polo/assets/polonet/README.md). TRAIN_EPISODES (default 630) sets the train episodes.
 #
 # val / test: labels on 500 uniform + 100 near-promising cells per pair (denser, so the decision
 #   regret of the network and of POLo-R's 150-cell sample is measured against most of the crop);
@@ -14,7 +18,7 @@
 # go in $DATAGEN_EXTRA.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-D="${1:-outputs/polonet_data_v3}"
+D="${1:-outputs/polonet_data_v6}"
 JOBS="${2:-2}"
 TRAIN_EPISODES="${TRAIN_EPISODES:-630}"
 export MUJOCO_GL="${MUJOCO_GL:-egl}" NUMBA_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
