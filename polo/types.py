@@ -255,6 +255,12 @@ class EpisodeTruth:
     # cell within the distance that sees a goal, its centre navigable or not); None = the region
     stop_region: np.ndarray | None = None
 
+    @property
+    def stop_cells(self) -> np.ndarray:
+        """bool [ny, nx]: the cells where a STOP succeeds (``stop_region`` where the simulator
+        made one, else ``success_region``)."""
+        return self.success_region if self.stop_region is None else self.stop_region
+
 
 @dataclass
 class Observation:

@@ -211,6 +211,7 @@ class DatagenRunner:
         return {"shards": shards}
 
     def _write_index(self, split_dir: Path, split: str, index: dict) -> None:
+        scorer = scorer_params(self.scorer)
         index.update({
             "split": split,
             "pairs": int(sum(s["pairs"] for s in index["shards"])),
@@ -226,9 +227,9 @@ class DatagenRunner:
             "label_cells": self.label_cells,
             "promising_cells": self.promising_cells,
             "promising_radius": self.promising_radius,
-            "scorer": scorer_params(self.scorer),
+            "scorer": scorer,
             # what made the labels (read back by polo.learning.shards.read_label_config)
-            "labels": {"scorer": scorer_params(self.scorer),
+            "labels": {"scorer": scorer,
                        **({"protocol": self.config["protocol"]}
                           if "protocol" in self.config else {})},
             "agents": [getattr(a, "name", type(a).__name__) for a in self.agents],

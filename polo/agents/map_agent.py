@@ -20,7 +20,7 @@ from scipy import ndimage
 
 from polo.agents.standpoint import line_of_sight, stand_point
 from polo.errors import ConfigError, check_choice, check_range
-from polo.planning.follower import BumpMemory, choose_action, sample_field
+from polo.planning.follower import BumpMemory, choose_action, sample_field, sample_mask
 from polo.planning.planner import GeodesicPlanner, PlanningMap, descend_path
 from polo.scoring.polo import combine_sums
 from polo.types import Action, AgentInfo, CameraSpec, MapView, Percept, Pose, Scorer, Task
@@ -357,15 +357,8 @@ class MapAgent:
         if line_of_sight(grid, [[pose.x, pose.y, eye]], target)[0]:
             return None
         pmap = self._planning_map(maps, pose)
-
-        def free(x, y):
-            iy, ix = pmap.grid.world_to_cell(x, y)
-            ok = (iy >= 0) & (iy < pmap.grid.ny) & (ix >= 0) & (ix < pmap.grid.nx)
-            out = np.zeros(len(x), dtype=bool)
-            out[ok] = pmap.free[iy[ok], ix[ok]]
-            return out
-
-        return stand_point(grid, free, (pose.x, pose.y), target, eye, 0.9 * self.stop_distance)
+        return stand_point(grid, lambda x, y: sample_mask(pmap.free, pmap.grid, x, y),
+                           (pose.x, pose.y), target, eye, 0.9 * self.stop_distance)
 
     def _field(self, maps, pose, key, goal_xy, radius, pmap=None):
         """Distance field to ``goal_xy``, cached for ``field_every`` steps per goal."""

@@ -20,8 +20,7 @@ def is_success(truth: EpisodeTruth, pose: Pose, called_stop: bool) -> bool:
     iy, ix = truth.grid.world_to_cell(pose.x, pose.y)
     if not bool(truth.grid.contains(iy, ix)):
         return False
-    region = truth.success_region if truth.stop_region is None else truth.stop_region
-    return bool(region[int(iy), int(ix)])
+    return bool(truth.stop_cells[int(iy), int(ix)])
 
 
 def spl(success: bool, shortest_path: float, path_length: float) -> float:

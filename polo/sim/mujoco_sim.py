@@ -345,9 +345,8 @@ class MujocoHouseSim:
         """Whether a STOP at ``pose`` (default: the current pose) would succeed."""
         p = pose or self._pose
         t = self.truth
-        region = t.success_region if t.stop_region is None else t.stop_region
         iy, ix = t.grid.world_to_cell(p.x, p.y)
-        return bool(t.grid.contains(iy, ix) and region[int(iy), int(ix)])
+        return bool(t.grid.contains(iy, ix) and t.stop_cells[int(iy), int(ix)])
 
     def __del__(self):
         try:

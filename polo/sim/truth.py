@@ -207,7 +207,7 @@ def make_episode_truth(
         success_region=success,
         geodesic=geo,
         goal_instance_ids=tuple(goal_ids),
-        stop_region=None if stop is None else stop | success,
+        stop_region=stop,  # a superset of success: its cells before the navigable mask
         goal_positions=goal_pos,
         promising_surfaces=surfaces,
     )
