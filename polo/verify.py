@@ -11,6 +11,7 @@ new record with the archived one, except those that describe the run rather than
 field added by newer code) are listed, not compared.
 
     python scripts/verify_records.py docs/results/test200 --episodes 5
+    python scripts/verify_records.py docs/results/test200_v1 --base experiment=paper_table protocol=v1
 """
 
 from __future__ import annotations

@@ -219,9 +219,9 @@ def test_committed_rows_still_have_their_configs_hash():
     from polo.verify import compose_row
 
     for row in ("fbe", "polo_r", "max_coverage"):
-        cfg = compose_row(row, ["experiment=paper_table"], [], Path("/tmp/unused"))
+        cfg = compose_row(row, ["experiment=paper_table", "protocol=v1"], [], Path("/tmp/unused"))
         main = OmegaConf.masked_copy(cfg, [k for k in cfg if k != "hydra"])
         mine = unsharded_config_hash(OmegaConf.to_container(main, resolve=True))
         theirs = {r["config_hash"] for r in
-                  read_records(ROOT / "docs" / "results" / "test200" / f"episodes_{row}.jsonl.gz")}
+                  read_records(ROOT / "docs" / "results" / "test200_v1" / f"episodes_{row}.jsonl.gz")}
         assert theirs == {mine}, row

@@ -427,7 +427,7 @@ def test_the_protocol_arms_are_their_protocols(arm_name, protocol, agent):
             OmegaConf.to_container(proto[node], resolve=True), node
 
 
-def test_protocol_v8_is_the_default_and_the_paper_table_keeps_v1():
+def test_protocol_v8_is_the_default_and_the_paper_table_names_it():
     v8 = compose_config(["agent=polonet"])
     assert v8.agent.approach_guard and v8.agent.stop_at_rejected and v8.agent.spent_gain == 0.5
     assert v8.sim.success_cells == "any" and v8.agent.planner.fine_clearance
@@ -437,8 +437,13 @@ def test_protocol_v8_is_the_default_and_the_paper_table_keeps_v1():
     assert not v1.agent.approach_guard and v1.mapper.checked_for_good is None
     assert v1.agent.planner.resolution == 0.1 and v1.sim.success_cells == "navigable"
     assert compose_config(["agent=polo_r", "protocol=v3"]).agent.planner.resolution == 0.05
-    for exp in (["experiment=paper_table", "+row=polonet_b5"], ["experiment=stall_ablation"],
-                ["experiment=tune_polonet"]):
+    table = compose_config(["experiment=paper_table", "+row=polonet_b5"])
+    assert table.agent.look_around == "goals" and table.sim.success_cells == "any"
+    assert table.agent.scorer.checkpoint == "polonet_protocol_v6.pt"
+    # the v1 table's rows, re-run as they were made
+    old = compose_config(["experiment=paper_table", "+row=polonet_b5", "protocol=v1"])
+    assert old.agent.look_around == "none" and old.agent.scorer.get("checkpoint") is None
+    for exp in (["experiment=stall_ablation"], ["experiment=tune_polonet"]):
         cfg = compose_config(exp)
         assert cfg.agent.look_around == "none" and cfg.sim.success_cells == "navigable", exp
         assert cfg.agent.scorer.get("checkpoint") is None, exp  # the v1-labelled network

@@ -12,10 +12,11 @@
 #   python run.py experiment=paper_table 'runner.shard=range(4)' runner.num_shards=4 ...
 # A subset of rows: python run.py experiment=paper_table '+row=fbe,fbe_gt'
 #
-# The table's search protocol is v1 (conf/protocol/v1.yaml: the one its committed records were
-# made with), whatever the default; docs/search.md says what the later protocols change.
+# The table's search protocol is v8 (conf/protocol/v8.yaml), named here so the table keeps it when
+# the default moves on; docs/search.md says what each protocol changes. The v1 table's records are
+# in docs/results/test200_v1 (re-run them with `protocol=v1` after `experiment=paper_table`).
 defaults:
-  - override /protocol: v1
+  - override /protocol: v8
   - _self_
 
 hydra:

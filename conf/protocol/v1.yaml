@@ -1,4 +1,4 @@
-# The search protocol of the paper-era tables (docs/results/test200, test200_fp32): no passage
+# The search protocol of the paper-era tables (docs/results/test200_v1, test200_fp32): no passage
 # blocking, no look-around, a "checked" surface can be raised again by far views, and POLo's rays
 # span every elevation. Each value lands in its component (agent, mapper, scorer) by
 # interpolation; this node itself is no part of a run's identity (its values are, where they
