@@ -56,6 +56,7 @@ NEUTRAL_KEYS = {
     "agent.approach_guard": False,
     "agent.stop_at_rejected": False,
     "agent.stop_in_view": False,
+    "agent.approach_reach": None,
     "sim.success_cells": "navigable",
     "agent.scorer.elevation_deg": None,
     "mapper.checked_for_good": None,

@@ -408,7 +408,8 @@ def test_a_rejected_found_goal_stops_the_robot_that_comes_close_only_with_stop_a
     ("v6", "v6", "polo_r"), ("net_v6", "v6", "polonet"), ("fbe_v6", "v6", "fbe"),
     ("v7", "v7", "polo_r"), ("net_v7", "v7", "polonet"), ("fbe_v7", "v7", "fbe"),
     ("v8", "v8", "polo_r"), ("net_v8", "v8", "polonet"), ("fbe_v8", "v8", "fbe"),
-    ("net6_v6", "v6", "polonet"), ("net6_v8", "v8", "polonet")])
+    ("v9", "v9", "polo_r"), ("fbe_v9", "v9", "fbe"),
+    ("net6_v6", "v6", "polonet"), ("net6_v8", "v8", "polonet"), ("net6_v9", "v9", "polonet")])
 def test_the_protocol_arms_are_their_protocols(arm_name, protocol, agent):
     """arm v2 / v3 = protocol=v2 / v3 for POLo-R; nav_hold_guard / nav_hold_guard_fine the same
     for POLoNet (its full ray set), fbe_v3 / fbe_v4 = v3 (and v5) / v4 for FBE (which never looks
@@ -551,3 +552,48 @@ def test_stop_in_view_walks_to_where_the_goal_is_in_view_before_stopping(in_view
     assert _act(ag, maps, Pose(stand[0], stand[1], 0.0)).mode == "stop"  # there: stop
     ag.reset(None, CAM)
     assert _act(ag, maps, Pose(2.0, 1.5, 0.0)).mode == "stop"  # in view already: stop at once
+
+
+class _CounterRoom(_OpenRoom):
+    """_OpenRoom with an obstacle of radius 0.62 m around the found goal (a deep counter): after
+    the planner's inflation no free cell lies within 0.72 m of it (the near ring), some within
+    0.8 m."""
+
+    def navigable_2d(self):
+        yy, xx = np.mgrid[0:120, 0:120]
+        wx, wy = self.grid.cell_to_world(yy, xx)
+        return np.hypot(wx - 2.0, wy - 0.0) > 0.62, self.grid
+
+
+@pytest.mark.parametrize("reach", [None, 0.9])
+def test_approach_reach_takes_a_found_goal_whose_near_ring_is_blocked(reach):
+    ag = make("agent", ["agent=fbe", "protocol=v8"], approach_reach=reach)
+    ag.reset(None, CAM)
+    maps = _CounterRoom()
+    maps.goals = {(2.0, 0.0): 0.99}
+    info = _act(ag, maps, Pose(0.0, 0.0, 0.0))
+    if reach is None:  # the near ring is out of reach: the found goal is rejected at once
+        assert info.mode != "approach" and len(ag._rejected) == 1
+        return
+    assert info.mode == "approach" and not ag._rejected
+    path = np.asarray(info.path_xy)
+    end = np.hypot(path[-1, 0] - 2.0, path[-1, 1])
+    assert 0.7 <= end <= 0.9  # the path ends on the wide ring
+    assert _act(ag, maps, Pose(1.15, 0.0, 0.0)).mode == "stop"  # 0.85 m: within reach
+    ag.reset(None, CAM)
+    assert _act(ag, maps, Pose(1.0, 0.0, 0.0)).mode == "approach"  # 1.0 m: beyond it
+
+
+def test_approach_reach_keeps_the_near_ring_where_it_can_be_reached():
+    ag = make("agent", ["agent=fbe", "protocol=v8"], approach_reach=0.9)
+    ag.reset(None, CAM)
+    maps = _OpenRoom()
+    maps.goals = {(2.0, 0.0): 0.99}
+    assert _act(ag, maps, Pose(0.0, 0.0, 0.0)).mode == "approach" and ag._wide is None
+    assert _act(ag, maps, Pose(1.15, 0.0, 0.0)).mode == "approach"  # 0.85 m: not yet
+    assert _act(ag, maps, Pose(1.25, 0.0, 0.0)).mode == "stop"  # 0.75 m: stop_distance
+    assert compose_config(["agent=polonet", "protocol=v9"]).agent.approach_reach == 0.9
+    assert compose_config(["agent=fbe", "protocol=v9"]).agent.approach_reach == 0.9
+    assert compose_config(["agent=polo_r", "protocol=v8"]).agent.approach_reach is None
+    with pytest.raises(ConfigError, match="agent.approach_reach"):
+        make("agent", ["agent=fbe"], approach_reach=0.5)  # below stop_distance

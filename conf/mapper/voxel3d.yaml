@@ -17,7 +17,8 @@ free_threshold: 0.5       # free if p < this (in between / never observed: unkno
 # p0 = 0.1 the exploration sum was ~80x the exploitation sum and beta 1..5 changed no decision
 # (docs/results/beta_sensitivity.md); "checked" likelihoods below must stay under p0.
 p0: 0.001                 # prior of an unobserved voxel
-p_min: 1.0e-6             # clamping
+p_min: ${protocol.p_min}  # clamping (1e-6 to v8; v9: 1e-4, so a close detection of a small object the
+                          # detector kept missing can still raise it: docs/search.md)
 p_max: 0.999
 no_goal_cap: 0.5          # evidence without a goal detection never raises p above this (1.0 = pure eq. 2)
 goal_evidence: 0.5        # goal score from which evidence counts as a goal detection for the cap

@@ -9,6 +9,8 @@ look_around: goals
 approach_guard: true
 stop_at_rejected: false
 stop_in_view: false
+approach_reach: null
+p_min: 1.0e-6
 success_cells: navigable
 checked_for_good: 2.5
 checked_rule: no_far_raise

@@ -29,6 +29,9 @@ from polo.types import Action, AgentInfo, CameraSpec, MapView, Percept, Pose, Sc
 APPROACH_BLOCKS = 3
 # stop_in_view: steps the walk to a stand point may take before the agent stops where it is
 STAND_STEPS = 40
+# approach_reach: the approach takes the wide ring unless the near one's path is at most this
+# much (m) longer
+APPROACH_DETOUR = 1.0
 
 
 class _ProgressWatch:
@@ -80,6 +83,12 @@ class MapAgent:
         stop_in_view: within ``stop_distance`` of the found voxel, STOP only if the line from
             the camera to it crosses no occupied voxel of the map; else walk to the nearest
             cell within reach that has it in view first (False: STOP at once).
+        approach_reach: when set (m), the approach to a found goal also plans to the cells
+            within this reach of it (less one planning cell) and follows that path when the one
+            to within 0.9 x ``stop_distance`` is unreachable or more than
+            :data:`APPROACH_DETOUR` m longer, then STOPs within ``approach_reach``: a cup
+            on a 0.6 m deep counter against a wall is 0.7 m from the nearest cell the robot
+            fits in, so the near ring holds almost no free cell (None: the near ring only).
     """
 
     uses_maps = True
@@ -107,6 +116,7 @@ class MapAgent:
         approach_guard: bool,
         stop_at_rejected: bool,
         stop_in_view: bool,
+        approach_reach: float | None = None,
     ):
         check_range("agent.replan_every", replan_every, 1)
         check_range("agent.p_stop", p_stop, 0, 1, lo_open=True)
@@ -119,6 +129,8 @@ class MapAgent:
         check_range("agent.progress_steps", progress_steps, 1)
         check_range("agent.progress_distance", progress_distance, 0)
         check_range("agent.bad_goal_radius", bad_goal_radius, 0)
+        if approach_reach is not None:
+            check_range("agent.approach_reach", approach_reach, stop_distance, 5.0)
         self.name = name
         self.planner = planner
         self.replan_every = replan_every
@@ -144,6 +156,7 @@ class MapAgent:
         # STOP only where the map has the found voxel in view: else walk to the nearest cell
         # within stop_distance that has it (polo.agents.standpoint)
         self.stop_in_view = bool(stop_in_view)
+        self.approach_reach = None if approach_reach is None else float(approach_reach)
         check_choice("agent.look_around", look_around, ("none", "start", "goals"))
         self.look_around = look_around
         self._full_turn = int(round(360.0 / turn_deg))
@@ -175,6 +188,7 @@ class MapAgent:
         self._approach_key: tuple | None = None
         self._approach_blocks = 0
         self._stand: tuple | None = None  # stop_in_view: (stand x, y, target x, y, since step)
+        self._wide: tuple | None = None  # approach_reach: the target whose approach is the wide ring
         self._selection: dict | None = None  # how the last goal was chosen (AgentInfo.selection)
         self._look = self._full_turn if self.look_around != "none" else 0  # turns left to make
 
@@ -239,15 +253,16 @@ class MapAgent:
             self._target = target
         if target is not None:
             dist = math.hypot(target[0] - pose.x, target[1] - pose.y)
+            key = ("approach", round(target[0], 1), round(target[1], 1))
+            wide = self._wide == key
             if self.stop_in_view:
                 action = self._stand_and_stop(maps, pose, target, dist)
                 if action is not None:
                     return action
-            elif dist <= self.stop_distance:
+            elif dist <= (self.approach_reach if wide else self.stop_distance):
                 self.last_info = AgentInfo(mode="stop", goal_xy=(target[0], target[1]))
                 return Action.STOP
-            key = ("approach", round(target[0], 1), round(target[1], 1))
-            pmap, field = self._field(maps, pose, key, target[:2], self.stop_distance * 0.9)
+            pmap, field = self._approach_field(maps, pose, key, target)
             here = self._field_at(pmap, field, pose)
             guarded = (np.isfinite(here) and self.approach_guard
                        and self._approach_stalled(here, pose, pmap, field, target))
@@ -359,6 +374,29 @@ class MapAgent:
         pmap = self._planning_map(maps, pose)
         return stand_point(grid, lambda x, y: sample_mask(pmap.free, pmap.grid, x, y),
                            (pose.x, pose.y), target, eye, 0.9 * self.stop_distance)
+
+    def _approach_field(self, maps, pose, key, target):
+        """The distance field of the approach to ``target``: to within 0.9 x stop_distance of
+        it, or with ``approach_reach`` to the wide ring when that path is the near one's
+        (unreachable, or :data:`APPROACH_DETOUR` m longer); sets ``self._wide``."""
+        near = self.stop_distance * 0.9
+        if self.approach_reach is None:
+            return self._field(maps, pose, key, target[:2], near)
+        c = self._cache
+        if c is not None and c[0] == key and self._t - c[1] < self.field_every:
+            return c[2], c[3]
+        goal_xy = np.asarray(target[:2], dtype=float).reshape(1, 2)
+        pmap = self._planning_map(maps, pose, extra=goal_xy)
+        far = self.approach_reach - self.planner.resolution
+        fields = [self.planner.distance_field(pmap, self.planner.sources_near(pmap, goal_xy, r))
+                  for r in (near, far)]
+        here = [self._field_at(pmap, f, pose) for f in fields]
+        wide = bool(np.isfinite(here[1]) and not here[0] <= here[1] + APPROACH_DETOUR)
+        self._wide = key if wide else None
+        field = fields[int(wide)]
+        self._cache = (key, self._t, pmap, field)
+        self._path = descend_path(field, pmap.grid, pose.x, pose.y)
+        return pmap, field
 
     def _field(self, maps, pose, key, goal_xy, radius, pmap=None):
         """Distance field to ``goal_xy``, cached for ``field_every`` steps per goal."""
