@@ -11,7 +11,9 @@ new record with the archived one, except those that describe the run rather than
 field added by newer code) are listed, not compared.
 
     python scripts/verify_records.py docs/results/test200 --episodes 5
-    python scripts/verify_records.py docs/results/test200_v1 --base experiment=paper_table protocol=v1
+
+The v1 table's archives (docs/results/test200_v1) were swept with ``protocol=v1`` as well:
+``--base experiment=paper_table protocol=v1``.
 """
 
 from __future__ import annotations

@@ -222,6 +222,6 @@ def test_committed_rows_still_have_their_configs_hash():
         cfg = compose_row(row, ["experiment=paper_table", "protocol=v1"], [], Path("/tmp/unused"))
         main = OmegaConf.masked_copy(cfg, [k for k in cfg if k != "hydra"])
         mine = unsharded_config_hash(OmegaConf.to_container(main, resolve=True))
-        theirs = {r["config_hash"] for r in
-                  read_records(ROOT / "docs" / "results" / "test200_v1" / f"episodes_{row}.jsonl.gz")}
+        archive = ROOT / "docs" / "results" / "test200_v1" / f"episodes_{row}.jsonl.gz"
+        theirs = {r["config_hash"] for r in read_records(archive)}
         assert theirs == {mine}, row

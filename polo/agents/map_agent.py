@@ -188,7 +188,7 @@ class MapAgent:
         self._approach_key: tuple | None = None
         self._approach_blocks = 0
         self._stand: tuple | None = None  # stop_in_view: (stand x, y, target x, y, since step)
-        self._wide: tuple | None = None  # approach_reach: the target whose approach is the wide ring
+        self._wide: tuple | None = None  # approach_reach: the target approached on the wide ring
         self._selection: dict | None = None  # how the last goal was chosen (AgentInfo.selection)
         self._look = self._full_turn if self.look_around != "none" else 0  # turns left to make
 
