@@ -3,16 +3,19 @@
 Two identities are recorded with every episode:
 
 * ``code_version``: ``<package version>+<git commit>[-dirty]``, for humans (which commit).
-* ``code_hash``: a hash of the files that decide behaviour (:func:`source_hash`): the Python
-  sources of ``polo/`` and ``runners/``, ``run.py``, every ``conf/`` YAML and the shipped
-  checkpoints in ``polo/assets/``. Docs, tests, benchmarks and scripts are not part of it, so a
-  commit that only touches those does not count as a code change. Resuming a run dir (or building
-  a table row) from episodes of two different ``code_hash`` values is refused unless asked
-  (``runner.accept_code_change=true``).
+* ``code_hash``: a hash of what decides behaviour (:func:`source_hash`): the Python modules a
+  run can execute (``run.py``, ``runners/`` and every module of ``polo/`` they or a config's
+  ``_target_`` import, transitively, function-local imports included), every ``conf/`` YAML and
+  the shipped checkpoints in ``polo/assets/``. Python counts by its syntax tree without
+  docstrings, YAML by its parsed content and ``# @package`` line, so comments, docstrings and
+  formatting are no code change; nor are docs, tests, benchmarks, scripts and the modules no run
+  imports (``polo.testing``). Resuming a run dir (or building a table row) from episodes of two
+  different ``code_hash`` values is refused unless asked (``runner.accept_code_change=true``).
 """
 
 from __future__ import annotations
 
+import ast
 import functools
 import hashlib
 import json
@@ -121,22 +124,125 @@ def unsharded_config_hash(cfg: dict) -> str:
     return config_hash(unsharded_config(cfg))
 
 
-BEHAVIOUR_GLOBS = ("polo/**/*.py", "polo/assets/**/*.pt", "polo/assets/**/*.zip",
-                   "runners/**/*.py", "run.py", "conf/**/*.yaml")
+# what a run executes or loads: its entry points (the import closure is followed from these and
+# from the config's _target_ modules), the config tree and the shipped checkpoints
+BEHAVIOUR_ENTRIES = ("run.py", "runners/*.py")
+BEHAVIOUR_GLOBS = ("conf/**/*.yaml", "polo/assets/**/*.pt", "polo/assets/**/*.zip")
+PACKAGES = ("polo", "runners")
+
+
+_DOC_OWNERS = (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)
+
+
+def _module_file(root: Path, dotted: str) -> Path | None:
+    """The source file of module ``dotted`` under ``root`` (a module or a package's __init__)."""
+    base = root.joinpath(*dotted.split("."))
+    for cand in (base.with_suffix(".py"), base / "__init__.py"):
+        if cand.is_file():
+            return cand
+    return None
+
+
+def _module_name(root: Path, path: Path) -> str:
+    parts = list(path.relative_to(root).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _imported(root: Path, path: Path, tree: ast.AST) -> set[Path]:
+    """Files of this project that ``tree`` (the module at ``path``) imports anywhere in it, the
+    packages above each included; drops the docstrings of ``tree`` on the way."""
+    here = _module_name(root, path)
+    package = here if path.name == "__init__.py" else here.rpartition(".")[0]
+    names: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, _DOC_OWNERS):
+            body = node.body
+            if (body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant)
+                    and isinstance(body[0].value.value, str)):
+                node.body = body[1:] or [ast.Pass()]
+        elif isinstance(node, ast.Import):
+            names.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                up = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join([*up, base] if base else up)
+            names.add(base)
+            names.update(f"{base}.{a.name}" for a in node.names)  # `from pkg import module`
+    out = set()
+    for name in names:
+        if name.split(".")[0] not in PACKAGES:
+            continue
+        parts = name.split(".")
+        for k in range(1, len(parts) + 1):  # the module and every package above it
+            f = _module_file(root, ".".join(parts[:k]))
+            if f is not None:
+                out.add(f)
+    return out
+
+
+def _yaml_fingerprint(path: Path) -> bytes:
+    import yaml
+
+    text = path.read_text()
+    package = [ln.strip() for ln in text.splitlines() if ln.strip().startswith("# @package")]
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+    return json.dumps([package, yaml.load(text, Loader=loader)], sort_keys=True,
+                      default=str).encode()
+
+
+def _targets(root: Path, yamls: list[Path]) -> set[Path]:
+    """Module files named by the ``_target_`` values of the config tree."""
+    out = set()
+    for y in yamls:
+        for line in y.read_text().splitlines():
+            key, _, value = line.strip().partition(":")
+            if key.lstrip("- ") == "_target_":
+                dotted = value.split("#")[0].strip().strip("'\"")
+                while dotted and _module_file(root, dotted) is None:
+                    dotted = dotted.rpartition(".")[0]
+                if dotted and dotted.split(".")[0] in PACKAGES:
+                    out |= _imported(root, root / "run.py", ast.parse(f"import {dotted}"))
+    return out
+
+
+def behaviour_files(root: Path | None = None) -> dict[Path, bytes]:
+    """Every behaviour file under ``root`` (the checkout) with the bytes that stand for it in
+    :func:`source_hash`: Python files of the import closure as their syntax tree without
+    docstrings, YAML as parsed content, checkpoints as their bytes."""
+    root = Path(polo.__file__).resolve().parent.parent if root is None else Path(root)
+    data = sorted({p for g in BEHAVIOUR_GLOBS for p in root.glob(g) if p.is_file()})
+    todo = [p for g in BEHAVIOUR_ENTRIES for p in sorted(root.glob(g)) if p.is_file()]
+    todo += sorted(_targets(root, [p for p in data if p.suffix == ".yaml"]))
+    seen: dict[Path, bytes] = {}
+    while todo:
+        path = todo.pop()
+        if path in seen or "__pycache__" in path.parts:
+            continue
+        tree = ast.parse(path.read_bytes(), filename=str(path))
+        todo.extend(sorted(_imported(root, path, tree) - seen.keys()))  # (drops docstrings)
+        seen[path] = ast.dump(tree, include_attributes=False).encode()  # docstrings dropped
+    for path in data:
+        seen[path] = _yaml_fingerprint(path) if path.suffix == ".yaml" else path.read_bytes()
+    return dict(sorted(seen.items()))
+
+
+def tree_hash(root: Path) -> str:
+    """16 hex digits of SHA-256 over the relative path and fingerprint of every behaviour file
+    of the checkout at ``root`` (:func:`behaviour_files`), in sorted order."""
+    root = Path(root)
+    h = hashlib.sha256()
+    for path, body in behaviour_files(root).items():
+        h.update(path.relative_to(root).as_posix().encode() + b"\0")
+        h.update(body + b"\0")
+    return h.hexdigest()[:16]
 
 
 @functools.lru_cache(maxsize=1)
 def source_hash() -> str:
-    """16 hex digits of SHA-256 over the relative path and bytes of every behaviour file
-    (:data:`BEHAVIOUR_GLOBS`), in sorted order. Same files, same hash, on any machine."""
-    root = Path(polo.__file__).resolve().parent.parent
-    files = sorted({p for g in BEHAVIOUR_GLOBS for p in root.glob(g)
-                    if p.is_file() and "__pycache__" not in p.parts})
-    h = hashlib.sha256()
-    for p in files:
-        h.update(p.relative_to(root).as_posix().encode() + b"\0")
-        h.update(p.read_bytes() + b"\0")
-    return h.hexdigest()[:16]
+    """:func:`tree_hash` of this checkout. Same behaviour, same hash, on any machine with the
+    same Python minor version (the syntax tree's form is the interpreter's)."""
+    return tree_hash(Path(polo.__file__).resolve().parent.parent)
 
 
 def display_path(path) -> str:

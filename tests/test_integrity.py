@@ -111,12 +111,63 @@ def test_paper_numbers_only_beside_test_rows(tmp_path):
 
 # -- 3. code provenance --------------------------------------------------------------------------
 def test_code_hash_covers_behaviour_files_only():
+    from polo.provenance import behaviour_files
+
     h = source_hash()
     assert len(h) == 16 and h == source_hash()
-    from polo.provenance import BEHAVIOUR_GLOBS
+    files = {p.relative_to(ROOT).as_posix() for p in behaviour_files()}
+    for f in ("run.py", "runners/eval.py", "polo/episode.py", "polo/agents/map_agent.py",
+              "polo/learning/scorer.py", "conf/config.yaml", "conf/protocol/v9.yaml",
+              "polo/assets/polonet/polonet_protocol_v6.pt"):
+        assert f in files, f
+    assert not any(f.startswith(("tests/", "docs/", "benchmarks/", "scripts/", "polo/testing/"))
+                   for f in files)
 
-    assert "polo/**/*.py" in BEHAVIOUR_GLOBS and "conf/**/*.yaml" in BEHAVIOUR_GLOBS
-    assert not any(g.startswith(("tests", "docs", "benchmarks")) for g in BEHAVIOUR_GLOBS)
+
+def _checkout(tmp_path: Path) -> Path:
+    """A copy of the behaviour part of this checkout (no assets: they are hashed as bytes)."""
+    import shutil
+
+    dst = tmp_path / "checkout"
+    for part in ("polo", "runners", "conf"):
+        shutil.copytree(ROOT / part, dst / part,
+                        ignore=shutil.ignore_patterns("__pycache__", "assets"))
+    shutil.copy(ROOT / "run.py", dst / "run.py")
+    return dst
+
+
+def test_code_hash_ignores_comments_docstrings_and_modules_no_run_imports(tmp_path):
+    from polo.provenance import tree_hash
+
+    root = _checkout(tmp_path)
+    base = tree_hash(root)
+
+    def edit(rel: str, old: str, new: str) -> str:
+        path = root / rel
+        text = path.read_text()
+        assert old in text, (rel, old)
+        path.write_text(text.replace(old, new, 1))
+        return tree_hash(root)
+
+    agent = "polo/agents/map_agent.py"
+    assert edit(agent, "from __future__", "# a comment\nfrom __future__") == base
+    assert edit(agent, '"""Map-based agents', '"""Map-based (edited docstring) agents') == base
+    assert edit("conf/protocol/v9.yaml", "approach_reach: 0.9", "approach_reach: 0.9  # c") == base
+    (root / "polo" / "unused_helper.py").write_text("X = 1\n")  # no run imports it
+    assert tree_hash(root) == base
+    assert edit("polo/testing/grids.py", "from __future__", "X = 2\nfrom __future__") == base
+    # what changes behaviour changes the hash
+    changed = edit("conf/protocol/v9.yaml", "approach_reach: 0.9", "approach_reach: 0.95")
+    assert changed != base
+    assert edit(agent, "APPROACH_DETOUR = 1.0", "APPROACH_DETOUR = 1.5") not in (base, changed)
+    header = root / "conf" / "arm" / "reach.yaml"
+    before = tree_hash(root)
+    header.write_text(header.read_text().replace("# @package _global_", "# @package agent"))
+    assert tree_hash(root) != before
+    # a module only a function-local import reaches (run_episode's coverage tracker) counts
+    before = tree_hash(root)
+    edit("polo/metrics/coverage.py", "from __future__", "X = 2\nfrom __future__")
+    assert tree_hash(root) != before
 
 
 def test_resume_with_other_code_is_refused_unless_accepted(tmp_path):
