@@ -11,7 +11,7 @@ defaults:
   - logger: none
   - runner: eval
   - protocol: v8   # the search protocol (conf/protocol/): v1 = the paper-era tables', v8 = the stall
-                   # ablation's (docs/search.md); experiment=paper_table keeps v1 until Table II is re-run
+                   # ablation's (docs/search.md); experiment=paper_table names its own
   - _self_
   - experiment: null
 
