@@ -60,6 +60,7 @@ NEUTRAL_KEYS = {
     "agent.stop_at_rejected": False,
     "agent.stop_in_view": False,
     "agent.approach_reach": None,
+    "agent.detection_target": None,
     "sim.success_cells": "navigable",
     "agent.scorer.elevation_deg": None,
     "mapper.checked_for_good": None,

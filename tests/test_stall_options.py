@@ -597,3 +597,44 @@ def test_approach_reach_keeps_the_near_ring_where_it_can_be_reached():
     assert compose_config(["agent=polo_r", "protocol=v8"]).agent.approach_reach is None
     with pytest.raises(ConfigError, match="agent.approach_reach"):
         make("agent", ["agent=fbe"], approach_reach=0.5)  # below stop_distance
+
+
+def _seen(s_goal: float, s_recp: float, pose: Pose):
+    """A percept of the _OpenRoom: depth 2 m everywhere, goal scores ``s_goal`` in a 3 x 3 patch
+    at the image centre, receptacle scores ``s_recp`` in the 11 x 11 patch around it."""
+    from polo.types import Detection, Observation, Percept
+
+    h, w = CAM.height, CAM.width
+    goal, recp = np.zeros((h, w), np.float32), np.zeros((h, w), np.float32)
+    cy, cx = h // 2, w // 2
+    goal[cy - 1:cy + 2, cx - 1:cx + 2] = s_goal
+    recp[cy - 5:cy + 6, cx - 5:cx + 6] = s_recp
+    obs = Observation(depth=np.full((h, w), 2.0, np.float32),
+                      instance_ids=np.zeros((h, w), np.int32), pose=pose)
+    return Percept(obs=obs, detection=Detection(s_goal=goal, s_recp=recp), maps=None)
+
+
+@pytest.mark.parametrize("score,support,found", [(0.9, 0.9, True), (0.8, 0.9, False),
+                                                 (0.9, 0.0, False)])
+def test_a_confident_detection_on_the_receptacle_is_a_found_goal(score, support, found):
+    from polo.geometry import depth_to_points
+
+    ag = make("agent", ["agent=fbe", "protocol=v8"], detection_target=0.85)
+    ag.reset(None, CAM)
+    maps, pose = _OpenRoom(), Pose(0.0, 0.0, 0.0)
+    maps.goals = {(2.0, 2.0): 0.001}  # nothing found on the map
+    percept = _seen(score, support, pose)
+    percept.maps = maps
+    ag.act(percept)
+    h, w = CAM.height, CAM.width
+    point = depth_to_points(np.full((h, w), 2.0), pose, CAM)[h // 2, w // 2]
+    if not found:  # too weak, or not on a receptacle: the map alone decides
+        assert ag.last_info.mode != "approach" and ag._det is None
+        return
+    assert ag.last_info.mode == "approach"
+    assert np.allclose(ag.last_info.goal_xy, point[:2], atol=0.05)
+    # the detected goal is kept when later frames do not see it, and stops the robot near it
+    assert _act(ag, maps, pose).mode == "approach"
+    near = Pose(float(point[0]) - 0.7, float(point[1]), 0.0)
+    assert _act(ag, maps, near).mode == "stop"
+    assert make("agent", ["agent=fbe"]).detection_target is None

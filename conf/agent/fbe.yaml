@@ -15,6 +15,7 @@ approach_guard: ${protocol.approach_guard}
 stop_at_rejected: ${protocol.stop_at_rejected}
 stop_in_view: ${protocol.stop_in_view}
 approach_reach: ${protocol.approach_reach}
+detection_target: ${protocol.detection_target}
 look_around: none         # the authors' FBE never looks around, under every protocol
 forward_step: ${sim.forward_step}
 turn_deg: ${sim.turn_deg}

@@ -19,6 +19,7 @@ import numpy as np
 from scipy import ndimage
 
 from polo.agents.standpoint import line_of_sight, stand_point
+from polo.geometry import depth_to_points
 from polo.errors import ConfigError, check_choice, check_range
 from polo.planning.follower import BumpMemory, choose_action, sample_field, sample_mask
 from polo.planning.planner import GeodesicPlanner, PlanningMap, descend_path
@@ -32,6 +33,11 @@ STAND_STEPS = 40
 # approach_reach: the approach takes the wide ring unless the near one's path is at most this
 # much (m) longer
 APPROACH_DETOUR = 1.0
+# detection_target: goal pixels at or above the score (next to a receptacle pixel) a frame needs
+DETECTION_MIN_PX = 3
+# ... "next to": within this many pixels of a pixel the receptacle score reaches SUPPORT_SCORE
+# (the mapper's goal_support_px and goal_evidence: the object rests on the receptacle)
+SUPPORT_PX, SUPPORT_SCORE = 3, 0.5
 
 
 class _ProgressWatch:
@@ -89,6 +95,11 @@ class MapAgent:
             :data:`APPROACH_DETOUR` m longer, then STOPs within ``approach_reach``: a cup
             on a 0.6 m deep counter against a wall is 0.7 m from the nearest cell the robot
             fits in, so the near ring holds almost no free cell (None: the near ring only).
+        detection_target: when set (a score in (0, 1]), a frame whose detector scores at least
+            :data:`DETECTION_MIN_PX` goal pixels next to the receptacle this high makes their
+            3D median a found goal, as a voxel with p >= ``p_stop`` is (the robot approaches and
+            STOPs there) even where the map's probability has not risen that far (None: the
+            map alone decides).
     """
 
     uses_maps = True
@@ -117,6 +128,7 @@ class MapAgent:
         stop_at_rejected: bool,
         stop_in_view: bool,
         approach_reach: float | None = None,
+        detection_target: float | None = None,
     ):
         check_range("agent.replan_every", replan_every, 1)
         check_range("agent.p_stop", p_stop, 0, 1, lo_open=True)
@@ -131,6 +143,8 @@ class MapAgent:
         check_range("agent.bad_goal_radius", bad_goal_radius, 0)
         if approach_reach is not None:
             check_range("agent.approach_reach", approach_reach, stop_distance, 5.0)
+        if detection_target is not None:
+            check_range("agent.detection_target", detection_target, 0, 1, lo_open=True)
         self.name = name
         self.planner = planner
         self.replan_every = replan_every
@@ -157,6 +171,7 @@ class MapAgent:
         # within stop_distance that has it (polo.agents.standpoint)
         self.stop_in_view = bool(stop_in_view)
         self.approach_reach = None if approach_reach is None else float(approach_reach)
+        self.detection_target = None if detection_target is None else float(detection_target)
         check_choice("agent.look_around", look_around, ("none", "start", "goals"))
         self.look_around = look_around
         self._full_turn = int(round(360.0 / turn_deg))
@@ -189,6 +204,7 @@ class MapAgent:
         self._approach_blocks = 0
         self._stand: tuple | None = None  # stop_in_view: (stand x, y, target x, y, since step)
         self._wide: tuple | None = None  # approach_reach: the target approached on the wide ring
+        self._det: np.ndarray | None = None  # detection_target: the detected goal point (x, y, z)
         self._selection: dict | None = None  # how the last goal was chosen (AgentInfo.selection)
         self._look = self._full_turn if self.look_around != "none" else 0  # turns left to make
 
@@ -236,14 +252,21 @@ class MapAgent:
             self._cache = None  # the world disagreed with the map: re-plan now
 
         # 1. a found goal: approach and stop
+        if self.detection_target is not None:
+            self._see_goal(percept)
         p, xyz = maps.max_goal_probability()
         target = np.asarray(xyz, dtype=float) if p >= self.p_stop else None
+        if target is None and self._det is not None:
+            target = self._det
         if self.approach_guard and self._target is not None:
-            if maps.goal_probability_at(self._target) >= self.p_stop:
+            if (maps.goal_probability_at(self._target) >= self.p_stop
+                    or self._target is self._det):
                 target = self._target
             else:
                 self._target = None
         if target is not None and self._near(self._rejected, target[0], target[1], 0.5):
+            if target is self._det:
+                self._det = None  # a detected goal the approach gave up: forget it
             if self.stop_at_rejected and math.hypot(target[0] - pose.x,
                                                     target[1] - pose.y) <= self.stop_distance:
                 self.last_info = AgentInfo(mode="stop", goal_xy=(target[0], target[1]))
@@ -374,6 +397,26 @@ class MapAgent:
         pmap = self._planning_map(maps, pose)
         return stand_point(grid, lambda x, y: sample_mask(pmap.free, pmap.grid, x, y),
                            (pose.x, pose.y), target, eye, 0.9 * self.stop_distance)
+
+    def _see_goal(self, percept: Percept) -> None:
+        """``detection_target``: remember the 3D median of this frame's confident goal pixels
+        next to a receptacle pixel as the detected goal (kept until one 0.5 m away replaces it)."""
+        det = percept.detection
+        if det is None:
+            return
+        goal = np.asarray(det.s_goal) >= self.detection_target
+        if goal.sum() < DETECTION_MIN_PX:
+            return
+        k = 2 * SUPPORT_PX + 1
+        goal &= ndimage.maximum_filter(np.asarray(det.s_recp), size=k, mode="constant") \
+            >= SUPPORT_SCORE
+        depth = np.asarray(percept.obs.depth, dtype=float)
+        goal &= np.isfinite(depth) & (depth > 0)
+        if goal.sum() < DETECTION_MIN_PX:
+            return
+        point = np.median(depth_to_points(depth, percept.obs.pose, self.camera)[goal], axis=0)
+        if self._det is None or math.hypot(*(point[:2] - self._det[:2])) > 0.5:
+            self._det = point
 
     def _approach_field(self, maps, pose, key, target):
         """The distance field of the approach to ``target``: to within 0.9 x stop_distance of

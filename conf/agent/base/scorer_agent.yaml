@@ -26,6 +26,7 @@ approach_guard: ${protocol.approach_guard}  # keep approaching a found voxel whi
 stop_at_rejected: ${protocol.stop_at_rejected}  # STOP near a found goal also after its approach was given up
 stop_in_view: ${protocol.stop_in_view}  # STOP only where the map has the found voxel in view (else walk to such a cell)
 approach_reach: ${protocol.approach_reach}  # m: also approach a found goal to within this reach when the near ring is out of reach
+detection_target: ${protocol.detection_target}  # a detector score that makes a frame's goal pixels a found goal
 look_around: ${protocol.look_around}  # none | start | goals: a full turn at the start (and on each reached goal)
 forward_step: ${sim.forward_step}
 turn_deg: ${sim.turn_deg}
