@@ -19,8 +19,8 @@ import numpy as np
 from scipy import ndimage
 
 from polo.agents.standpoint import line_of_sight, stand_point
-from polo.geometry import depth_to_points
 from polo.errors import ConfigError, check_choice, check_range
+from polo.geometry import depth_to_points
 from polo.planning.follower import BumpMemory, choose_action, sample_field, sample_mask
 from polo.planning.planner import GeodesicPlanner, PlanningMap, descend_path
 from polo.scoring.polo import combine_sums
