@@ -1,13 +1,17 @@
 """POLo entry point: ``python run.py [group=option ...] [key=value ...]`` (see conf/)."""
 
 import os
+import sys
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+# Hydra raises its composition errors (unknown option or key) instead of printing them, so that
+# they end in one line and exit 2 like every other bad input (polo.config.composition_error)
+os.environ.setdefault("HYDRA_FULL_ERROR", "1")
 
 import hydra  # noqa: E402
 from omegaconf import DictConfig  # noqa: E402
 
-from polo.config import register_resolvers, run_from_config  # noqa: E402
+from polo.config import composition_error, register_resolvers, run_from_config  # noqa: E402
 
 register_resolvers()
 
@@ -18,7 +22,18 @@ def main(cfg: DictConfig):
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except KeyboardInterrupt:
+        print("interrupted (results written so far are kept; the same command resumes)",
+              file=sys.stderr)
+        raise SystemExit(130) from None
+    except Exception as exc:  # noqa: BLE001 - bad input becomes one line, a crash its traceback
+        line = composition_error(exc)
+        if line is None:
+            raise
+        print(f"error: {line}", file=sys.stderr)
+        raise SystemExit(2) from None
     # a multirun whose jobs failed (or stopped short) exits non-zero, after its table is written
     from runners.callbacks import sweep_exit_code  # noqa: E402
 

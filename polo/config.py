@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import logging
+import math
 import numbers
 import os
 import re
@@ -111,6 +112,47 @@ def objective_of(result, key: str | None):
     return float(value)
 
 
+def composition_error(exc: BaseException) -> str | None:
+    """One line for an error Hydra raises while composing the command line's config (an unknown
+    option or key, an override it cannot parse), else None. ``run.py`` prints it and exits 2, as
+    for every other bad input."""
+    from hydra.errors import ConfigCompositionException, MissingConfigException, \
+        OverrideParseException
+
+    if not isinstance(exc, (ConfigCompositionException, MissingConfigException,
+                            OverrideParseException)):
+        return None
+    lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
+    head = lines[0] if lines else type(exc).__name__
+    head = head.removeprefix("In 'config': ")
+    if isinstance(exc, MissingConfigException) and getattr(exc, "options", None):
+        return f"{head} (choices: {', '.join(exc.options)})"
+    cause = exc.__cause__
+    why = str(cause).splitlines()[0].strip() if cause is not None and str(cause) else ""
+    hint = next((ln for ln in lines[1:] if ln.startswith(("To append", "1. "))), "")
+    return "; ".join(x for x in (head.rstrip("."), why, hint) if x)
+
+
+def _check_values(resolved: Mapping) -> None:
+    """Refuse a ``seed`` that is not a whole number and any number that is not finite (``inf``,
+    ``nan``: JSON records hold them as null, and the run could never be resumed)."""
+    seed = resolved.get("seed")
+    if isinstance(seed, bool) or not isinstance(seed, int):
+        raise ConfigError("seed", f"expected a whole number, got {seed!r}")
+
+    def walk(node, path):
+        if isinstance(node, Mapping):
+            for k, v in node.items():
+                walk(v, f"{path}.{k}" if path else str(k))
+        elif isinstance(node, list):
+            for i, v in enumerate(node):
+                walk(v, f"{path}[{i}]")
+        elif isinstance(node, float) and not math.isfinite(node):
+            raise ConfigError(path, f"expected a finite number, got {node}")
+
+    walk({k: v for k, v in resolved.items() if k != "hydra"}, "")
+
+
 def run_from_config(cfg: DictConfig):
     """Instantiate ``cfg.runner`` (which pulls in the components it names) and run it; return its
     result (or the ``objective`` key of it, :func:`objective_of`).
@@ -130,6 +172,7 @@ def run_from_config(cfg: DictConfig):
             raise ConfigError(missing[0], f"has no value; set it on the command line "
                                           f"({missing[0]}=...)")
         resolved = OmegaConf.to_container(cfg, resolve=True, throw_on_missing=False)
+        _check_values(resolved)
         runner = instantiate(cfg.runner, _convert_="partial")
         if hasattr(runner, "config"):
             runner.config = resolved  # record the resolved config with the results

@@ -63,6 +63,13 @@ def _run(*args, cwd=ROOT, timeout=240):
         ("sim.max_steps=0", "sim.max_steps"),
         ("sim.goal_categories=[cup,unicorn]", "sim.goal_categories"),
         ("agent=base/scorer_agent", "agent.name"),  # the shared base names no agent (??? values)
+        ("seed=abc", "seed"),
+        ("agent.beta=inf", "agent.beta"),  # JSON would hold it as null: never resumable
+        ("agent.lambda_=nan", "agent.lambda_"),
+        # what Hydra refuses while composing: one line and exit 2 as well
+        ("detector=nonexistent", "choices: detic_like, gt"),
+        ("runner.bogus=1", "+runner.bogus=1"),
+        ("runner.episodes=[1", "[1"),
     ],
 )
 def test_out_of_range_values_stop_with_one_line(override, key, tmp_path):
@@ -75,8 +82,34 @@ def test_out_of_range_values_stop_with_one_line(override, key, tmp_path):
 
 def test_unknown_option_lists_choices(tmp_path):
     r = _run("agent=nope", f"hydra.run.dir={tmp_path}")
-    assert r.returncode != 0
-    assert "Available options" in r.stderr and "oracle" in r.stderr
+    assert r.returncode == 2
+    assert r.stderr.startswith("error: Could not find 'agent/nope' (choices: fbe,")
+    assert "oracle" in r.stderr and "base" not in r.stderr  # the shared base is no choice
+    # in a sweep too, before any job runs
+    r = _run("-m", "agent=random,nope", "runner.episodes=1", f"hydra.sweep.dir={tmp_path}/s")
+    assert r.returncode == 2 and "agent/nope" in r.stderr, r.stderr[-2000:]
+    assert not [d for d in (tmp_path / "s").iterdir() if d.is_dir()]
+
+
+def test_ctrl_c_ends_in_one_line_and_keeps_the_episodes_written(tmp_path):
+    import signal
+    import time
+
+    env = {**os.environ, "MUJOCO_GL": "egl"}
+    proc = subprocess.Popen([sys.executable, "run.py", "agent=random", "runner.episodes=40",
+                             "runner.max_steps=60", "runner.progress=false",
+                             f"hydra.run.dir={tmp_path}"], cwd=ROOT, env=env,
+                            stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+    records = tmp_path / "episodes.jsonl"
+    deadline = time.time() + 180
+    while time.time() < deadline and not (records.exists() and records.read_text().count("\n")):
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err[-2000:]
+    assert "Traceback" not in err and err.strip().splitlines()[-1].startswith("interrupted")
+    kept = [ln for ln in records.read_text().splitlines() if ln.strip()]
+    assert kept and all(ln.startswith("{") and ln.endswith("}") for ln in kept)
 
 
 @pytest.mark.parametrize("agent", ["polo_r", "polo_exact", "polo_2d", "max_coverage"])
