@@ -116,8 +116,11 @@ def composition_error(exc: BaseException) -> str | None:
     """One line for an error Hydra raises while composing the command line's config (an unknown
     option or key, an override it cannot parse), else None. ``run.py`` prints it and exits 2, as
     for every other bad input."""
-    from hydra.errors import ConfigCompositionException, MissingConfigException, \
-        OverrideParseException
+    from hydra.errors import (
+        ConfigCompositionException,
+        MissingConfigException,
+        OverrideParseException,
+    )
 
     if not isinstance(exc, (ConfigCompositionException, MissingConfigException,
                             OverrideParseException)):
