@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
+import secrets
 import warnings
 from pathlib import Path
 
@@ -28,13 +30,34 @@ def jsonable(obj):
     return obj
 
 
-def write_text_atomic(path: str | Path, text: str) -> None:
-    """Write ``text`` to ``path`` through ``<path>.tmp`` and a rename: readers never see half a
-    file, and a failed write leaves the previous version in place."""
+@contextlib.contextmanager
+def atomic_path(path: str | Path, suffix: str = ""):
+    """Yield a temporary path beside ``path`` to write the new file to; on success it replaces
+    ``path`` (a rename: readers never see half a file), on any error it is removed and the
+    previous version stays. The name is unique to the writer (``.<name>.<pid>.<random>.tmp``
+    plus ``suffix``, e.g. ``.png`` for writers that go by the extension), so two processes
+    writing one file never share a temporary file."""
     path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    tmp.replace(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp{suffix}")
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise
+
+
+def write_text_atomic(path: str | Path, text: str) -> None:
+    """Write ``text`` to ``path`` atomically (:func:`atomic_path`)."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+
+
+def write_bytes_atomic(path: str | Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically (:func:`atomic_path`)."""
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(data)
 
 
 def append_jsonl(path: str | Path, record: dict) -> None:
@@ -57,9 +80,7 @@ def write_records(path: str | Path, records: list[dict]) -> None:
     with gzip.GzipFile(fileobj=buf, mode="wb", mtime=0) as f:
         for r in records:
             f.write((json.dumps(r, separators=(",", ":"), sort_keys=True) + "\n").encode())
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_bytes(buf.getvalue())
-    tmp.replace(path)
+    write_bytes_atomic(path, buf.getvalue())
 
 
 def read_records(path: str | Path) -> list[dict]:

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from polo.provenance import display_path
-from polo.results import jsonable
+from polo.results import atomic_path, jsonable, write_bytes_atomic
 
 
 def known_voxels(mapper) -> int:
@@ -81,10 +81,7 @@ class TraceHook:
         path = self.out_dir / f"{self.episode.episode_id}.json.gz"
         body = json.dumps(jsonable({"episode_id": self.episode.episode_id,
                                     "selections": self.selections}), allow_nan=False)
-        tmp = path.with_name(path.name + ".tmp")
-        with open(tmp, "wb") as f:
-            f.write(gzip.compress(body.encode(), mtime=0))
-        tmp.replace(path)
+        write_bytes_atomic(path, gzip.compress(body.encode(), mtime=0))
         return {"trace": display_path(path), "selections": len(self.selections)}
 
 
@@ -146,7 +143,8 @@ def plot_calibration(rows: list[dict], path: str | Path) -> None:
            title="Exploration score calibration")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    tmp = Path(path).with_name(Path(path).name + ".tmp.png")
-    fig.savefig(tmp, dpi=120)
-    plt.close(fig)
-    tmp.replace(path)
+    try:
+        with atomic_path(path, ".png") as tmp:
+            fig.savefig(tmp, dpi=120)
+    finally:
+        plt.close(fig)

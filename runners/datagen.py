@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import json
 import logging
-import os
 import time
 from pathlib import Path
 
@@ -31,6 +30,7 @@ from polo.errors import ConfigError, check_int, check_range
 from polo.learning.features import navigable_cells, path_cost_from_center, polonet_input
 from polo.learning.shards import read_shard, write_shard
 from polo.provenance import code_version
+from polo.results import write_text_atomic
 from polo.scoring.polo import check_delta_above_prior
 from polo.types import Action, Percept, ScoringGrid, Task
 
@@ -237,9 +237,7 @@ class DatagenRunner:
             "config": self.config,
         })
         p = self._index_path(split_dir)
-        tmp = p.with_name(p.name + ".tmp")
-        tmp.write_text(json.dumps(index, indent=1, default=str))
-        os.replace(tmp, p)
+        write_text_atomic(p, json.dumps(index, indent=1, default=str))
 
     # -- one snapshot ----------------------------------------------------------------------------
     def label_candidates(self, grid: ScoringGrid, rng: np.random.Generator) -> np.ndarray:

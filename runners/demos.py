@@ -45,6 +45,7 @@ from tqdm.auto import tqdm
 from polo.episode import run_episode
 from polo.errors import ConfigError, DataFileError, check_choice, check_int, check_range
 from polo.provenance import code_version
+from polo.results import write_text_atomic
 from polo.rl.demos import quantize, read_demo, write_demo
 from polo.rl.obs import ObsSpec, build_observation
 from polo.scoring.polo import check_delta_above_prior
@@ -466,9 +467,7 @@ class DemosRunner:
     def _write_summary(self, summary: dict) -> None:
         self.output_dir.mkdir(parents=True, exist_ok=True)
         p = self._summary_path()
-        tmp = p.with_name(p.name + ".tmp")
-        tmp.write_text(json.dumps(summary, indent=1))
-        tmp.replace(p)
+        write_text_atomic(p, json.dumps(summary, indent=1))
 
     def _summary_path(self) -> Path:
         name = ("summary.json" if self.num_shards == 1

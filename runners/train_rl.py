@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from polo.errors import ConfigError, build_params, check_choice, check_int, check_range
+from polo.results import atomic_path
 from polo.rl.env import EnvParams
 from polo.rl.obs import ObsSpec
 
@@ -647,10 +648,8 @@ class TrainRLRunner:
 
     def save_model(self, model, path: Path) -> None:
         """``model.save`` to ``path`` atomically, with the STOP logit unmasked."""
-        tmp = path.with_suffix(".zip.tmp")
-        with self.stop_unmasked(model):
+        with self.stop_unmasked(model), atomic_path(path, ".zip") as tmp:
             model.save(tmp)
-            os.replace(tmp, path)
 
     def evaluate(self, model) -> dict:
         """The learning curve's evaluation: ``eval_episodes`` of ``eval_split``, in-process."""
@@ -768,9 +767,8 @@ class TrainRLRunner:
             row.update(self.evaluate(model))
         self.append_log(row)
         self.checkpoint_dir.mkdir(parents=True, exist_ok=True)
-        tmp = bc_path.with_suffix(".zip.tmp")
-        model.save(tmp)
-        os.replace(tmp, bc_path)
+        with atomic_path(bc_path, ".zip") as tmp:
+            model.save(tmp)
         return model
 
     def run(self) -> dict:

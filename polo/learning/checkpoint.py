@@ -10,13 +10,13 @@ Lightning ``.ckpt`` files of a training run are for resuming; this file is what 
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import torch
 
 from polo.errors import CheckpointError
 from polo.learning.unet import PoloUNet
+from polo.results import atomic_path
 
 FORMAT = "polonet-v1"
 ASSETS = Path(__file__).resolve().parent.parent / "assets" / "polonet"
@@ -43,9 +43,8 @@ def save_checkpoint(path: str | Path, *, net: PoloUNet, model_kwargs: dict,
         "code_version": code_version(),
         "info": dict(info or {}),
     }
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    torch.save(payload, tmp)
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        torch.save(payload, tmp)
     return path
 
 

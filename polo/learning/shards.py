@@ -23,13 +23,13 @@ agent         str [n]                agent that drove the rollout
 from __future__ import annotations
 
 import json
-import os
 import zipfile
 from pathlib import Path
 
 import numpy as np
 
 from polo.errors import DataFileError
+from polo.results import atomic_path
 
 ARRAY_KEYS = ("inputs", "labels", "masks", "path_cost")
 META_KEYS = ("house_seed", "step", "pose", "episode_id", "agent")
@@ -49,9 +49,8 @@ def write_shard(path: str | Path, pairs: list[dict]) -> int:
         "episode_id": np.array([str(p["episode_id"]) for p in pairs]),
         "agent": np.array([str(p["agent"]) for p in pairs]),
     }
-    tmp = path.with_name(path.name + ".tmp.npz")
-    np.savez_compressed(tmp, **data)
-    os.replace(tmp, path)
+    with atomic_path(path, ".npz") as tmp:  # np.savez adds .npz to a name without it
+        np.savez_compressed(tmp, **data)
     return len(pairs)
 
 

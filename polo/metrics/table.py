@@ -32,7 +32,7 @@ from polo.metrics.search import CSV_FIELDS as OUTCOME_CSV_FIELDS
 from polo.metrics.search import csv_fields as outcome_csv
 from polo.metrics.search import outcomes_markdown
 from polo.provenance import digest, display_path, record_precision, strip_config
-from polo.results import read_jsonl, write_text_atomic
+from polo.results import atomic_path, read_jsonl, write_text_atomic
 
 # (record key, column title, scale, decimals): the paper's columns
 COLUMNS = (
@@ -724,8 +724,11 @@ def plot_curves(table: Table, path: str | Path, paper: dict | None = None,
     if rows:
         handles, labels = axes[0].get_legend_handles_labels()
         fig.legend(handles, labels, loc="outside right center", fontsize=8, frameon=False)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    try:
+        with atomic_path(path, ".png") as tmp:  # never a half-written curves.png
+            fig.savefig(tmp, dpi=120)
+    finally:
+        plt.close(fig)
 
 
 # -- files ---------------------------------------------------------------------------------------

@@ -28,13 +28,13 @@ from __future__ import annotations
 
 import io
 import json
-import os
 import zipfile
 from pathlib import Path
 
 import numpy as np
 
 from polo.errors import DataFileError
+from polo.results import atomic_path
 
 ARRAY_KEYS = ("image", "state", "action")
 META_KEYS = ("episode_id", "expert", "goal_category", "success", "spl", "steps", "code_version",
@@ -62,15 +62,14 @@ def write_demo(path: str | Path, *, image, state, action, **meta) -> int:
         raise ValueError(f"write_demo: missing metadata {missing}")
     data.update({k: np.asarray(meta[k]) for k in META_KEYS})
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as z:
+    with atomic_path(path) as tmp, zipfile.ZipFile(tmp, "w",
+                                                    compression=zipfile.ZIP_DEFLATED) as z:
         for k, v in data.items():  # like np.savez_compressed, minus the wall-clock timestamps
             buf = io.BytesIO()
             np.lib.format.write_array(buf, v, allow_pickle=False)
             info = zipfile.ZipInfo(f"{k}.npy", date_time=_ZIP_TIME)
             info.compress_type = zipfile.ZIP_DEFLATED
             z.writestr(info, buf.getvalue())
-    os.replace(tmp, path)
     return path.stat().st_size
 
 
