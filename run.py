@@ -11,7 +11,12 @@ os.environ.setdefault("HYDRA_FULL_ERROR", "1")
 import hydra  # noqa: E402
 from omegaconf import DictConfig  # noqa: E402
 
-from polo.config import composition_error, register_resolvers, run_from_config  # noqa: E402
+from polo.config import (  # noqa: E402
+    composition_error,
+    os_error_line,
+    register_resolvers,
+    run_from_config,
+)
 
 register_resolvers()
 
@@ -29,7 +34,7 @@ if __name__ == "__main__":
               file=sys.stderr)
         raise SystemExit(130) from None
     except Exception as exc:  # noqa: BLE001 - bad input becomes one line, a crash its traceback
-        line = composition_error(exc)
+        line = composition_error(exc) or os_error_line(exc)
         if line is None:
             raise
         print(f"error: {line}", file=sys.stderr)

@@ -136,6 +136,21 @@ def composition_error(exc: BaseException) -> str | None:
     return "; ".join(x for x in (head.rstrip("."), why, hint) if x)
 
 
+def os_error_line(exc: BaseException) -> str | None:
+    """One line for a file-system error that is the machine's state, not a bug (a full or
+    read-only disk, no permission), wherever it was raised (also inside Hydra's own set-up of
+    the run dir), else None."""
+    import errno
+
+    for e in _chain(exc):
+        if isinstance(e, OSError) and e.errno in (errno.ENOSPC, errno.EROFS, errno.EACCES,
+                                                  errno.EDQUOT, errno.EPERM):
+            where = e.filename or "a file of the run"
+            return (f"cannot write {where}: {e.strerror} (results written before are kept; "
+                    "free space or choose another dir, e.g. hydra.run.dir=...)")
+    return None
+
+
 def _check_values(resolved: Mapping) -> None:
     """Refuse a ``seed`` that is not a whole number and any number that is not finite (``inf``,
     ``nan``: JSON records hold them as null, and the run could never be resumed)."""

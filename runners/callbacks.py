@@ -32,8 +32,10 @@ SWEEP_STATUS: dict = {}
 
 
 def sweep_exit_code() -> int:
-    """1 when the last multirun of this process had failed or incomplete jobs, else 0."""
-    return 1 if SWEEP_STATUS.get("failed") or SWEEP_STATUS.get("incomplete") else 0
+    """1 when the last multirun of this process had failed or incomplete jobs or its table
+    could not be written, else 0."""
+    bad = ("failed", "incomplete", "table_failed")
+    return 1 if any(SWEEP_STATUS.get(k) for k in bad) else 0
 
 
 def _conf_dirs(config: DictConfig) -> list[Path]:
@@ -111,6 +113,7 @@ class TableCallback(Callback):
         try:
             write_table(sweep_dir, paper=paper, plot=self.plot, accept_code_change=accept)
         except Exception as exc:  # noqa: BLE001 - the sweep's results stay; say how to redo it
+            SWEEP_STATUS["table_failed"] = str(exc)  # the sweep exits 1
             log.error("table callback failed (%s); rerun it with: python run.py runner=table "
                       "runner.sweep_dir=%s%s", exc, sweep_dir,
                       "" if accept else " (runner.accept_code_change=true to mix code versions)")

@@ -139,3 +139,31 @@ def test_scorer_delta_must_be_above_the_mapper_prior(tmp_path):
     ok = _run("agent=max_coverage", "mapper.p0=0.1", "runner.episodes=1", "runner.max_steps=3",
               f"hydra.run.dir={tmp_path / 'gain'}")
     assert ok.returncode == 0, ok.stderr[-2000:]  # one-sum scorers have no exploitation sum
+
+
+def test_a_full_or_read_only_disk_ends_in_one_line(tmp_path):
+    """Before Hydra has set the run dir up, or inside a run: one line, exit 2 (a tmpfs of 8 KiB
+    and a read-only one; skipped where this user may not mount)."""
+    import errno
+
+    from polo.config import os_error_line
+
+    assert "No space left" in os_error_line(OSError(errno.ENOSPC, "No space left on device"))
+    assert os_error_line(ValueError("x")) is None
+    mounts = []
+    for name, opts in (("full", "size=8k"), ("ro", "ro")):
+        d = tmp_path / name
+        d.mkdir()
+        if subprocess.run(["mount", "-t", "tmpfs", "-o", opts, "tmpfs", str(d)],
+                          capture_output=True).returncode != 0:
+            pytest.skip("cannot mount a tmpfs here")
+        mounts.append(d)
+    try:
+        for d, why in zip(mounts, ("No space left", "Read-only"), strict=True):
+            r = _run("agent=random", "runner.episodes=1", "runner.max_steps=2",
+                     f"hydra.run.dir={d}/run")
+            lines = [ln for ln in r.stderr.splitlines() if ln.strip() and "OpenGL" not in ln]
+            assert r.returncode == 2 and len(lines) == 1 and why in lines[0], r.stderr[-2000:]
+    finally:
+        for d in mounts:
+            subprocess.run(["umount", str(d)], capture_output=True)

@@ -227,12 +227,16 @@ def test_callback_follows_the_sweeps_accept_code_change(tmp_path, caplog):
         return OmegaConf.create({"hydra": {"sweep": {"dir": str(s)}},
                                  "runner": {"accept_code_change": accept}})
 
+    from runners.callbacks import sweep_exit_code
+
     with caplog.at_level("ERROR"):
         TableCallback(paper=None, plot=False).on_multirun_end(cfg(False))
     assert not (s / "table.md").exists()
     assert "mix" in caplog.text and "runner.accept_code_change=true" in caplog.text
+    assert sweep_exit_code() == 1  # a sweep whose table failed does not exit 0
     TableCallback(paper=None, plot=False).on_multirun_end(cfg(True))
     assert "| 4 |" in (s / "table.md").read_text()
+    assert sweep_exit_code() == 0
 
 
 def test_agents_that_ignore_beta_show_no_beta(tmp_path):
