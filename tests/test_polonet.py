@@ -234,6 +234,20 @@ def test_missing_or_corrupt_checkpoint_is_one_line(tmp_path):
                 "label_scale": [1.0, 1.0]}, tmp_path / "wrong.pt")
     with pytest.raises(CheckpointError, match="does not match"):
         polonet_scorer(str(tmp_path / "wrong.pt"))
+    # a network of another shape: refused at load (outputs) or at its first decision (inputs)
+    three = make("model", ["+model=unet"], base_channels=4, depth=2, out_channels=3)
+    p = save_checkpoint(tmp_path / "three.pt", net=three, model_kwargs=three.config,
+                        label_scale=[1.0, 1.0, 1.0])
+    with pytest.raises(CheckpointError, match="predicts 3 channels; a scorer needs 2"):
+        polonet_scorer(str(p))
+    tall = make("model", ["+model=unet"], base_channels=4, depth=2, in_channels=16)
+    p = save_checkpoint(tmp_path / "tall.pt", net=tall, model_kwargs=tall.config,
+                        label_scale=[1.0, 1.0])
+    g = ScoringGrid(state=np.zeros((15, 8, 8), np.int8), prob=np.zeros((15, 8, 8), np.float32),
+                    grid=GridSpec2D(0, 0, 0.1, 8, 8))
+    with pytest.raises(CheckpointError, match="takes 16 height layers, the map has 15") as e:
+        polonet_scorer(str(p)).sums(g, np.array([[1, 1]]))
+    assert "\n" not in str(e.value)
 
 
 def test_system_logs_the_documented_keys():

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from polo.errors import ConfigError, check_choice, check_range
+from polo.errors import CheckpointError, ConfigError, check_choice, check_range
 from polo.learning.checkpoint import label_elevation, load_checkpoint, resolve_checkpoint
 from polo.learning.features import polonet_input
 from polo.learning.precision import autocast
@@ -50,6 +50,10 @@ class PoloNetScorer:
         self.device = torch.device(device)
         self.precision = resolve_precision(precision, self.device.type, key="scorer.precision")
         self.net, meta = load_checkpoint(self.checkpoint, device=str(self.device))
+        if self.net.out_channels != 2:
+            raise CheckpointError(f"POLoNet checkpoint {self.checkpoint} predicts "
+                                  f"{self.net.out_channels} channels; a scorer needs 2 "
+                                  "(exploration, exploitation)")
         self.meta = {k: v for k, v in meta.items() if k != "state_dict"}
         labelled = label_elevation(meta)
         if elevation_deg is not None and (
@@ -86,6 +90,12 @@ class PoloNetScorer:
         agent's lazy re-selection scores batches of candidates on one grid)."""
         if self._last is not None and self._last[0] is grid:
             return self._last[1]
+        layers = grid.state.shape[0]
+        if layers != self.net.in_channels:
+            raise CheckpointError(f"POLoNet checkpoint {self.checkpoint} takes "
+                                  f"{self.net.in_channels} height layers, the map has {layers} "
+                                  f"(mapper.height / {grid.grid.resolution} m); use a checkpoint "
+                                  "trained on this map height")
         out = self.predict(polonet_input(grid))[0].cpu().numpy()
         self._last = (grid, out)
         return out
