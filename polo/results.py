@@ -104,6 +104,39 @@ def read_records(path: str | Path) -> list[dict]:
     return records
 
 
+# numbers every episode record holds; a record where one is null, NaN or inf is refused
+EPISODE_NUMBERS = ("success", "spl", "e_d", "cp_d", "path_length", "steps")
+
+
+def check_episodes(records: list[dict], where: str | Path) -> list[dict]:
+    """``records`` when each is one episode with finite numbers (:data:`EPISODE_NUMBERS`) and no
+    episode id repeats within one config (``config_hash``), else DataFileError naming the file,
+    the episode and the field: a summary and a table must count the same episodes, and never a
+    null as a failure."""
+    seen: dict[tuple, int] = {}
+    for i, r in enumerate(records, 1):
+        eid = r.get("episode_id")
+        if not isinstance(eid, str) or not eid:
+            raise DataFileError(f"{where}: record {i} has no episode_id; fix or remove it")
+        for key in EPISODE_NUMBERS:
+            v = r.get(key, 0)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise DataFileError(f"{where}: episode {eid}: {key} is {v!r}, not a number; "
+                                    "fix or remove its line")
+        key = (r.get("config_hash"), eid)
+        if key in seen:
+            raise DataFileError(f"{where}: episode {eid} is recorded twice (records {seen[key]} "
+                                f"and {i}); remove one")
+        seen[key] = i
+    return records
+
+
+def read_episodes(path: str | Path, *, repair: bool = False) -> tuple[list[dict], list[int]]:
+    """:func:`read_jsonl` of a run dir's ``episodes.jsonl``, checked (:func:`check_episodes`)."""
+    records, bad = read_jsonl(path, repair=repair)
+    return check_episodes(records, path), bad
+
+
 def read_jsonl(path: str | Path, *, repair: bool = False) -> tuple[list[dict], list[int]]:
     """Read records; return (records, numbers of corrupt lines).
 

@@ -40,7 +40,14 @@ from polo.provenance import (
     strip_config,
     unsharded_config_hash,
 )
-from polo.results import append_jsonl, jsonable, read_jsonl, read_records, write_text_atomic
+from polo.results import (
+    append_jsonl,
+    check_episodes,
+    jsonable,
+    read_episodes,
+    read_records,
+    write_text_atomic,
+)
 from polo.scoring.polo import check_delta_above_prior
 from polo.trace import TraceHook
 
@@ -185,7 +192,7 @@ class EvalRunner:
         self._config_hash = config_hash(self.config)
         if self.seed_records is not None and not self.episodes_path.exists():
             self._seed_from_records(self.seed_records)
-        done, _ = read_jsonl(self.episodes_path, repair=True)
+        done, _ = read_episodes(self.episodes_path, repair=True)
         theirs = None
         if cfg_path.exists():
             try:
@@ -219,7 +226,7 @@ class EvalRunner:
         if not path.is_file():
             log.info("runner.seed_records: %s not found; starting from scratch", path)
             return
-        records = read_records(path)
+        records = check_episodes(read_records(path), display_path(path))
         wanted = {e.episode_id for e in self._episode_list()}
         # published records carry the row's unsharded hash, so every shard finds its own
         ours = {self._config_hash, unsharded_config_hash(self.config)}

@@ -378,3 +378,30 @@ def test_every_val_and_test_start_has_clearance_and_room(tmp_path):
     [e] = [ep for ep in eps if ep.episode_id == "test_h10008_e000"]
     assert sim.start_clearance_of(e) >= 0.25
     assert np.isfinite(e.shortest_path) and e.shortest_path >= sim.dataset.min_start_distance
+
+
+# -- records that cannot be counted -------------------------------------------------------------
+@pytest.mark.parametrize("bad", ["null", "nan", "duplicate"])
+def test_a_record_that_cannot_be_counted_is_refused_by_resume_and_table(bad, tmp_path):
+    """A null or NaN number (JSON null, NaN) and a repeated episode: the resume stops with one
+    line naming the file and the episode, and the table lists the run as failed instead of
+    counting it one way while the summary counts it another; nothing is rewritten."""
+    from polo.errors import DataFileError
+
+    run_dir = tmp_path / "run"
+    _runner(run_dir, "runner.episodes=2").run()
+    lines = (run_dir / "episodes.jsonl").read_text().splitlines()
+    first = json.loads(lines[0])
+    if bad == "duplicate":
+        lines.append(lines[0])
+    else:
+        lines[0] = json.dumps({**first, "success" if bad == "null" else "spl":
+                               None if bad == "null" else float("nan")})
+    (run_dir / "episodes.jsonl").write_text("\n".join(lines) + "\n")
+    before = (run_dir / "episodes.jsonl").read_bytes()
+    with pytest.raises(DataFileError, match=first["episode_id"]) as e:
+        _runner(run_dir, "runner.episodes=3").run()
+    assert "\n" not in str(e.value) and "episodes.jsonl" in str(e.value)
+    assert (run_dir / "episodes.jsonl").read_bytes() == before
+    table = build_table(tmp_path)
+    assert not table.rows and len(table.failed) == 1

@@ -32,7 +32,7 @@ from polo.metrics.search import CSV_FIELDS as OUTCOME_CSV_FIELDS
 from polo.metrics.search import csv_fields as outcome_csv
 from polo.metrics.search import outcomes_markdown
 from polo.provenance import digest, display_path, record_precision, strip_config
-from polo.results import atomic_path, read_jsonl, write_text_atomic
+from polo.results import atomic_path, read_episodes, write_text_atomic
 
 # (record key, column title, scale, decimals): the paper's columns
 COLUMNS = (
@@ -192,13 +192,13 @@ def _read_archives(sweep_dir: Path) -> list[RunDir]:
     """Committed, compressed records (``episodes*.jsonl.gz``): one run each, read as they are (no
     run config or request beside them; rows are told apart by the records' ``config_hash``)."""
     from polo.errors import DataFileError
-    from polo.results import read_records
+    from polo.results import check_episodes, read_records
 
     out = []
     for gz in sorted(sweep_dir.rglob("episodes*.jsonl.gz")):
         run = RunDir(path=gz.with_name(gz.name.removesuffix(".jsonl.gz")))
         try:
-            run.records = read_records(gz)
+            run.records = check_episodes(read_records(gz), gz.name)
         except DataFileError as exc:
             run.error = f"{gz.name}: unreadable ({str(exc).split(': ', 1)[-1]})"
         out.append(run)
@@ -225,7 +225,7 @@ def find_run_dirs(sweep_dir: Path, exclude: Path | None = None) -> list[RunDir]:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # corrupt trailing lines are reported in the table
             try:
-                run.records, run.corrupt_lines = read_jsonl(d / "episodes.jsonl")
+                run.records, run.corrupt_lines = read_episodes(d / "episodes.jsonl")
             except DataFileError as exc:
                 run.error = run.error or str(exc)
         run.config = _run_config(d)
