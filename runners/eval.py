@@ -301,7 +301,9 @@ class EvalRunner:
                 bar.set_postfix(success=f"{s:.2f}", steps_s=f"{res['steps_per_s']:.0f}")
             summary = self.write_summary(results)
             m = summary["metrics"]
-            print(f"{self.labels.get('agent', 'eval')}: {len(results)} episodes ({self.split}), "
+            n = len(results)
+            episodes = f"{n} episode{'s' * (n != 1)}"
+            print(f"{self.labels.get('agent', 'eval')}: {episodes} ({self.split}), "
                   f"success {100 * m['success']['mean']:.1f}%, SPL {m['spl']['mean']:.3f}; "
                   f"results in {display_path(self.output_dir)}/summary.json", flush=True)
             if self.logger is not None:

@@ -228,7 +228,7 @@ def test_entry_point_errors_are_one_line_and_a_run_ends_with_a_summary(tmp_path)
               env={"MUJOCO_GL": "bogus"})  # the GL-free backend still works
     assert ok.returncode == 0, ok.stderr[-2000:]
     last = ok.stdout.strip().splitlines()[-1]
-    assert last.startswith("random: 1 episodes (val), success") and "summary.json" in last
+    assert last.startswith("random: 1 episode (val), success") and "summary.json" in last
     run = [*FAST, "runner.episodes=1"]
     cases = [  # (MUJOCO_GL, args, the key the one line must name)
         ("bogus", [*run, f"hydra.run.dir={tmp_path}/g"], "MUJOCO_GL"),
