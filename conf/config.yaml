@@ -10,7 +10,7 @@ defaults:
   - recorder: none
   - logger: none
   - runner: eval
-  - protocol: v8   # the search protocol (conf/protocol/): v1 = the paper-era tables', v8 = the stall
+  - protocol: v9   # the search protocol (conf/protocol/): v1 = the paper-era tables', v9 = the stall
                    # ablation's (docs/search.md); experiment=paper_table names its own
   - _self_
   - experiment: null

@@ -428,8 +428,11 @@ def test_the_protocol_arms_are_their_protocols(arm_name, protocol, agent):
             OmegaConf.to_container(proto[node], resolve=True), node
 
 
-def test_protocol_v8_is_the_default_and_the_paper_table_names_it():
-    v8 = compose_config(["agent=polonet"])
+def test_protocol_v9_is_the_default_and_the_paper_table_names_it():
+    v8 = compose_config(["agent=polonet", "protocol=v8"])
+    v9 = compose_config(["agent=polonet"])
+    assert v9.agent.approach_reach == 0.9 and v9.mapper.p_min == 1e-4
+    assert v8.agent.approach_reach is None and v8.mapper.p_min == 1e-6
     assert v8.agent.approach_guard and v8.agent.stop_at_rejected and v8.agent.spent_gain == 0.5
     assert v8.sim.success_cells == "any" and v8.agent.planner.fine_clearance
     assert v8.agent.scorer.checkpoint == "polonet_protocol_v6.pt"
@@ -440,6 +443,7 @@ def test_protocol_v8_is_the_default_and_the_paper_table_names_it():
     assert compose_config(["agent=polo_r", "protocol=v3"]).agent.planner.resolution == 0.05
     table = compose_config(["experiment=paper_table", "+row=polonet_b5"])
     assert table.agent.look_around == "goals" and table.sim.success_cells == "any"
+    assert table.agent.approach_reach == 0.9
     assert table.agent.scorer.checkpoint == "polonet_protocol_v6.pt"
     # the v1 table's rows, re-run as they were made
     old = compose_config(["experiment=paper_table", "+row=polonet_b5", "protocol=v1"])

@@ -12,11 +12,11 @@
 #   python run.py experiment=paper_table 'runner.shard=range(4)' runner.num_shards=4 ...
 # A subset of rows: python run.py experiment=paper_table '+row=fbe,fbe_gt'
 #
-# The table's search protocol is v8 (conf/protocol/v8.yaml), named here so the table keeps it when
+# The table's search protocol is v9 (conf/protocol/v9.yaml), named here so the table keeps it when
 # the default moves on; docs/search.md says what each protocol changes. The v1 table's records are
 # in docs/results/test200_v1 (re-run them with `protocol=v1` after `experiment=paper_table`).
 defaults:
-  - override /protocol: v8
+  - override /protocol: v9
   - _self_
 
 hydra:

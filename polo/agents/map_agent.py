@@ -127,8 +127,8 @@ class MapAgent:
         approach_guard: bool,
         stop_at_rejected: bool,
         stop_in_view: bool,
-        approach_reach: float | None = None,
-        detection_target: float | None = None,
+        approach_reach: float | None,
+        detection_target: float | None,
     ):
         check_range("agent.replan_every", replan_every, 1)
         check_range("agent.p_stop", p_stop, 0, 1, lo_open=True)
