@@ -49,3 +49,21 @@ def test_paired_interval_covers_about_95_percent():
         d = paired_difference(a, b)
         hits += d.lo <= true <= d.hi
     assert 0.93 <= hits / trials <= 0.98, hits / trials
+
+
+def test_old_new_table_pairs_each_row_on_common_episodes():
+    from polo.metrics.ablation import old_new_markdown
+
+    def rec(i, s):
+        return {"episode_id": f"e{i}", "success": float(s), "spl": 0.5 * s, "path_length": 10.0,
+                "explored_area": 20.0, "explored_curve": [0.0] * 400 if not s else [float(i)]}
+
+    new = {"fbe": [rec(i, i < 8) for i in range(10)], "only_new": [rec(0, 1)]}
+    old = {"fbe": [rec(i, i < 4) for i in range(12)]}
+    md = old_new_markdown(new, old)
+    lines = md.strip().splitlines()
+    assert len(lines) == 3 and "only_new" not in md  # one row both hold
+    row = lines[2].split(" | ")
+    assert row[1] == "10" and row[2] == "80.0 / 40.0" and row[3].startswith("+40.0 [")
+    assert ", 4 / 0, p 0.12" in row[3]
+    assert row[4] == "2 / 6"  # stalled from the curves: 400 steps without gain

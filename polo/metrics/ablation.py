@@ -164,3 +164,40 @@ def publish(records: list[dict], out_dir) -> list[tuple[str, int]]:
             write_records(path, [merged[k] for k in sorted(merged)])
             written.append((str(path), len(merged)))
     return written
+
+
+def _row_stats(recs: list[dict]) -> dict:
+    n = len(recs)
+    path = sum(r["path_length"] for r in recs)
+    return {"n": n, "success": 100 * sum(r["success"] for r in recs) / n,
+            "stalled": sum(bool(r.get("stalled")) for r in recs),
+            "spl": sum(r["spl"] for r in recs) / n,
+            "e_d": sum(r["explored_area"] for r in recs) / path if path else 0.0}
+
+
+def old_new_markdown(new: dict[str, list[dict]], old: dict[str, list[dict]]) -> str:
+    """A markdown table: each row of ``new`` (row name -> records) against the same row of
+    ``old`` on their common episodes: success, the paired difference (Newcombe 95% interval,
+    won / lost, exact McNemar p), stalled episodes, SPL and E/D (ratio of sums). Records made
+    before the stall fields get them from their curves."""
+    from polo.metrics.paired import paired_difference
+    from polo.metrics.search import search_metrics
+
+    lines = ["| row | episodes | success new / old % | new - old (pp) [95%], won / lost, McNemar p"
+             " | stalled new / old | SPL new / old | E/D new / old |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for row in sorted(set(new) & set(old)):
+        ids = {r["episode_id"] for r in new[row]} & {r["episode_id"] for r in old[row]}
+        if not ids:
+            continue
+        a_recs, b_recs = ([{**r, **({} if "stalled" in r else search_metrics(r))}
+                           for r in recs if r["episode_id"] in ids]
+                          for recs in (new[row], old[row]))
+        d = paired_difference({r["episode_id"]: r["success"] for r in a_recs},
+                              {r["episode_id"]: r["success"] for r in b_recs})
+        a, b = _row_stats(a_recs), _row_stats(b_recs)
+        lines.append(f"| {row} | {d.n} | {a['success']:.1f} / {b['success']:.1f} | "
+                     f"{100 * d.diff:+.1f} [{100 * d.lo:+.1f}, {100 * d.hi:+.1f}], {d.a_only} / "
+                     f"{d.b_only}, p {d.p_mcnemar:.2g} | {a['stalled']} / {b['stalled']} | "
+                     f"{a['spl']:.3f} / {b['spl']:.3f} | {a['e_d']:.2f} / {b['e_d']:.2f} |")
+    return "\n".join(lines) + "\n"

@@ -73,3 +73,4 @@ def paired_difference(a: dict[str, float], b: dict[str, float]) -> PairedDiff:
     hi = d + math.sqrt(max(0.0, (u1 - p1) ** 2 - 2 * phi * (u1 - p1) * (p2 - l2) + (p2 - l2) ** 2))
     return PairedDiff(n, p1, p2, d, max(-1.0, lo), min(1.0, hi), a_only, b_only,
                       mcnemar_exact(a_only, b_only))
+
