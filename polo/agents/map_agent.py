@@ -425,9 +425,9 @@ class MapAgent:
         near = self.stop_distance * 0.9
         if self.approach_reach is None:
             return self._field(maps, pose, key, target[:2], near)
-        c = self._cache
-        if c is not None and c[0] == key and self._t - c[1] < self.field_every:
-            return c[2], c[3]
+        cached = self._cached(key)
+        if cached is not None:
+            return cached
         goal_xy = np.asarray(target[:2], dtype=float).reshape(1, 2)
         pmap = self._planning_map(maps, pose, extra=goal_xy)
         far = self.approach_reach - self.planner.resolution
@@ -436,20 +436,28 @@ class MapAgent:
         here = [self._field_at(pmap, f, pose) for f in fields]
         wide = bool(np.isfinite(here[1]) and not here[0] <= here[1] + APPROACH_DETOUR)
         self._wide = key if wide else None
-        field = fields[int(wide)]
-        self._cache = (key, self._t, pmap, field)
-        self._path = descend_path(field, pmap.grid, pose.x, pose.y)
-        return pmap, field
+        return self._keep(key, pose, pmap, fields[int(wide)])
 
     def _field(self, maps, pose, key, goal_xy, radius, pmap=None):
         """Distance field to ``goal_xy``, cached for ``field_every`` steps per goal."""
-        c = self._cache
-        if c is not None and c[0] == key and self._t - c[1] < self.field_every:
-            return c[2], c[3]
+        cached = self._cached(key)
+        if cached is not None:
+            return cached
         goal_xy = np.asarray(goal_xy, dtype=float).reshape(1, 2)
         if pmap is None:
             pmap = self._planning_map(maps, pose, extra=goal_xy)
         field = self.planner.distance_field(pmap, self.planner.sources_near(pmap, goal_xy, radius))
+        return self._keep(key, pose, pmap, field)
+
+    def _cached(self, key):
+        """The cached (planning map, field) of ``key`` while younger than ``field_every``."""
+        c = self._cache
+        if c is not None and c[0] == key and self._t - c[1] < self.field_every:
+            return c[2], c[3]
+        return None
+
+    def _keep(self, key, pose, pmap, field):
+        """Cache ``field`` under ``key`` and set the displayed path; return (pmap, field)."""
         self._cache = (key, self._t, pmap, field)
         self._path = descend_path(field, pmap.grid, pose.x, pose.y)
         return pmap, field
