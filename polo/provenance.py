@@ -311,20 +311,12 @@ def runtime(agent=None) -> dict:
     """What of the machine and its libraries can change a result: the agent's effective precision,
     torch's and numba's thread counts, the CPU features of :func:`cpu_features` and the versions
     of the numeric packages. Every record and summary carries it (``runtime``)."""
-    import importlib.metadata as md
-
     import numba
     import torch
 
-    versions = {}
-    for pkg in ("torch", "numba", "numpy", "mujoco"):
-        try:
-            versions[pkg] = md.version(pkg)
-        except md.PackageNotFoundError:
-            versions[pkg] = None
     return {"precision": effective_precision(agent), "torch_threads": torch.get_num_threads(),
             "numba_threads": int(numba.get_num_threads()), "cpu": cpu_features(),
-            "versions": versions}
+            "versions": package_versions()}
 
 
 def record_precision(record: dict) -> str:
@@ -335,3 +327,75 @@ def record_precision(record: dict) -> str:
     if p:
         return str(p)
     return "unrecorded" if str(record.get("agent")) == "polonet" else "fp32"
+
+
+# -- what a run loads and computes with: part of its identity ----------------------------------
+# the packages whose versions can change a number (the interpreter's is in the code hash)
+IDENTITY_PACKAGES = ("torch", "numba", "numpy", "mujoco")
+
+
+def file_digest(data: bytes) -> str:
+    """16 hex digits of SHA-256 over a loaded file's bytes (a run's ``inputs.files``)."""
+    return hashlib.sha256(data).hexdigest()[:16]
+
+
+def package_versions() -> dict:
+    """The installed versions of :data:`IDENTITY_PACKAGES` (None: not installed)."""
+    import importlib.metadata as md
+
+    out = {}
+    for pkg in IDENTITY_PACKAGES:
+        try:
+            out[pkg] = md.version(pkg)
+        except md.PackageNotFoundError:
+            out[pkg] = None
+    return out
+
+
+def loaded_files(*components) -> dict:
+    """``{config key: digest}`` of every file the components (and their scorers) loaded, as they
+    declare it in a ``loaded_files`` mapping (POLoNet's checkpoint, the RL agent's policy)."""
+    out: dict = {}
+    for c in components:
+        for obj in (c, getattr(c, "scorer", None)):
+            out.update(getattr(obj, "loaded_files", None) or {})
+    return dict(sorted(out.items()))
+
+
+def run_inputs(agent, *others) -> dict:
+    """What beyond config and code decides a run's numbers: the digests of the files its
+    components loaded (:func:`loaded_files`), the versions of the numeric packages, the render
+    backend (``MUJOCO_GL``) and the agent's effective precision. Every record carries it
+    (``inputs``); resuming with other inputs is refused like other code."""
+    return {"files": loaded_files(agent, *others), "versions": package_versions(),
+            "render": os.environ.get("MUJOCO_GL") or "default",
+            "precision": effective_precision(agent)}
+
+
+def record_inputs(record: dict) -> dict:
+    """The ``inputs`` of a results record. Records written before they were recorded yield what
+    their ``runtime`` holds (package versions, precision); their files and render backend are
+    unknown and left out, so they compare only on what they recorded."""
+    if isinstance(record.get("inputs"), dict):
+        return record["inputs"]
+    out: dict = {"precision": record_precision(record)}
+    versions = (record.get("runtime") or {}).get("versions")
+    if isinstance(versions, dict):
+        out["versions"] = {k: versions.get(k) for k in IDENTITY_PACKAGES if k in versions}
+    return out
+
+
+def input_changes(old: dict, new: dict) -> list[str]:
+    """What differs between two :func:`record_inputs` (``torch 2.13.0 -> 2.14.0``,
+    ``scorer.checkpoint 1a2b... -> 3c4d...``), on the entries both know."""
+    out = []
+    for group in ("files", "versions"):
+        a, b = old.get(group), new.get(group)
+        if isinstance(a, dict) and isinstance(b, dict):
+            out += [f"{k} {a[k]} -> {b[k]}" for k in sorted(a.keys() & b.keys()) if a[k] != b[k]]
+            out += [f"{k} added" for k in sorted(b.keys() - a.keys()) if group == "files"]
+            out += [f"{k} dropped" for k in sorted(a.keys() - b.keys()) if group == "files"]
+    for key, name in (("render", "MUJOCO_GL"), ("precision", "precision")):
+        if key in old and key in new and old[key] != new[key]:
+            out.append(f"{name} {old[key]} -> {new[key]}")
+    return out

@@ -33,8 +33,8 @@ from polo.errors import DataFileError, PoloError
 ARCHIVE_RE = re.compile(r"^episodes_([A-Za-z0-9_]+)\.jsonl(?:\.gz)?$")
 # what describes the run, not the episode: timings, code and machine identity, file paths
 NOT_COMPARED = frozenset({"wall_time_s", "reset_time_s", "steps_per_s", "finished_at",
-                          "code_version", "code_hash", "config_hash", "runtime", "recording",
-                          "recording_errors", "trace"})
+                          "code_version", "code_hash", "config_hash", "runtime", "inputs",
+                          "recording", "recording_errors", "trace"})
 
 
 @dataclass

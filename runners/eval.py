@@ -7,8 +7,10 @@ resolved config and one code version:
 * ``run_config.json`` holds the config; every record carries its hash (``config_hash``), so a
   directory whose config file is missing or corrupt is still checked record by record, and a
   different config pointed at it is refused instead of mixing results;
-* every record carries ``code_hash`` (:func:`polo.provenance.source_hash`); resuming with other
-  code is refused unless ``runner.accept_code_change=true``;
+* every record carries ``code_hash`` (:func:`polo.provenance.source_hash`) and ``inputs``
+  (:func:`polo.provenance.run_inputs`: the digests of the checkpoint or policy loaded, the
+  numeric packages' versions, the render backend, the effective precision); resuming with other
+  code or inputs is refused unless ``runner.accept_code_change=true``;
 * an advisory lock (``.lock``) keeps a second process from appending to the same directory;
 * ``run_request.json`` lists the episodes the latest command asked for, so the summary and the
   results table agree on which episodes count and the table can mark a run as incomplete.
@@ -35,6 +37,9 @@ from polo.provenance import (
     code_version,
     config_hash,
     display_path,
+    input_changes,
+    record_inputs,
+    run_inputs,
     runtime,
     source_hash,
     strip_config,
@@ -190,6 +195,7 @@ class EvalRunner:
         cfg_path = self.output_dir / "run_config.json"
         mine = strip_config(self.config)
         self._config_hash = config_hash(self.config)
+        self._inputs = run_inputs(self.agent, self.sim, self.detector, self.mapper)
         if self.seed_records is not None and not self.episodes_path.exists():
             self._seed_from_records(self.seed_records)
         done, _ = read_episodes(self.episodes_path, repair=True)
@@ -218,6 +224,14 @@ class EvalRunner:
                                   f"other code (code_hash {', '.join(other)}; this code is "
                                   f"{mine_code}); resume in a new hydra.run.dir, or pass "
                                   "runner.accept_code_change=true to mix them")
+            changed = sorted({c for r in done
+                              for c in input_changes(record_inputs(r), self._inputs)})
+            if changed and not self.accept_code_change:
+                raise ConfigError("runner.accept_code_change", f"{where} holds episodes run "
+                                  f"with other inputs ({'; '.join(changed[:4])}"
+                                  f"{'; ...' if len(changed) > 4 else ''}); resume in a new "
+                                  "hydra.run.dir, or pass runner.accept_code_change=true to "
+                                  "mix them")
         self._write_json("run_config.json", mine, sort_keys=True)
         return done
 
@@ -288,7 +302,8 @@ class EvalRunner:
                 record = {**self.labels, "uses_beta": self.agent.uses_beta, **res,
                           "code_version": code_version(),
                           "code_hash": source_hash(), "config_hash": self._config_hash,
-                          "runtime": self._runtime, "finished_at": t0}
+                          "inputs": self._inputs, "runtime": self._runtime,
+                          "finished_at": t0}
                 try:
                     append_jsonl(self.episodes_path, record)
                 except OSError as exc:
@@ -348,6 +363,7 @@ class EvalRunner:
             **{k: agg[k]["mean"] for k in METRIC_KEYS},
             "code_version": code_version(),
             "code_hashes": sorted({str(r.get("code_hash")) for r in results}),
+            "inputs": getattr(self, "_inputs", None),
             "config_hash": getattr(self, "_config_hash", None),
             "runtime": getattr(self, "_runtime", None) or runtime(self.agent),
             # records of another machine (precision, threads, CPU) in this summary

@@ -50,7 +50,7 @@ class RLAgent:
         import torch
 
         from polo.errors import check_choice, check_range
-        from polo.rl.policy import PolicyActor, load_policy
+        from polo.rl.policy import PolicyActor, load_policy_file
 
         check_choice("agent.device", str(device).split(":")[0], ("cpu", "cuda", "mps"))
         if num_threads is not None:
@@ -58,7 +58,8 @@ class RLAgent:
             torch.set_num_threads(int(num_threads))
         self.name = name
         self.policy_path = str(policy_path or DEFAULT_POLICY)
-        self.model, self.spec = load_policy(self.policy_path, device=device)
+        self.model, self.spec, digest = load_policy_file(self.policy_path, device=device)
+        self.loaded_files = {"agent.policy_path": digest}  # the run's identity
         self.actor = PolicyActor(self.model, deterministic=deterministic,
                                  stop_threshold=stop_threshold)
         self.recurrent = self.actor.recurrent

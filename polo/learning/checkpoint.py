@@ -10,12 +10,14 @@ Lightning ``.ckpt`` files of a training run are for resuming; this file is what 
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import torch
 
 from polo.errors import CheckpointError
 from polo.learning.unet import PoloUNet
+from polo.provenance import file_digest
 from polo.results import atomic_path
 
 FORMAT = "polonet-v1"
@@ -49,13 +51,20 @@ def save_checkpoint(path: str | Path, *, net: PoloUNet, model_kwargs: dict,
 
 
 def load_checkpoint(path: str | Path, *, device: str = "cpu") -> tuple[PoloUNet, dict]:
-    """Load the network (in eval mode) and the checkpoint dict; CheckpointError on any problem."""
+    """Load the network (in eval mode) and the checkpoint dict, plus ``file_digest``: the digest
+    of the bytes loaded (:func:`polo.provenance.file_digest`; part of a run's identity).
+    CheckpointError on any problem."""
     path = Path(path)
     hint = f"make it with: {MAKE_COMMAND}"
     if not path.is_file():
         raise CheckpointError(f"POLoNet checkpoint {path} not found; {hint}")
     try:
-        payload = torch.load(path, map_location=device, weights_only=True)
+        data = path.read_bytes()
+    except OSError as exc:
+        raise CheckpointError(f"POLoNet checkpoint {path} cannot be read "
+                              f"({exc.strerror or exc})") from None
+    try:
+        payload = torch.load(io.BytesIO(data), map_location=device, weights_only=True)
     except Exception as exc:  # noqa: BLE001 - any unpickling failure means a corrupt file
         raise CheckpointError(f"POLoNet checkpoint {path} is corrupt "
                               f"({type(exc).__name__}); {hint}") from None
@@ -72,7 +81,7 @@ def load_checkpoint(path: str | Path, *, device: str = "cpu") -> tuple[PoloUNet,
                               f"({type(exc).__name__}: {str(exc).splitlines()[0][:120]}); "
                               f"{hint}") from None
     net.to(device).eval()
-    return net, payload
+    return net, {**payload, "file_digest": file_digest(data)}
 
 
 def resolve_checkpoint(name: str | Path | None) -> str:

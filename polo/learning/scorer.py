@@ -54,7 +54,8 @@ class PoloNetScorer:
             raise CheckpointError(f"POLoNet checkpoint {self.checkpoint} predicts "
                                   f"{self.net.out_channels} channels; a scorer needs 2 "
                                   "(exploration, exploitation)")
-        self.meta = {k: v for k, v in meta.items() if k != "state_dict"}
+        self.meta = {k: v for k, v in meta.items() if k not in ("state_dict", "file_digest")}
+        self.loaded_files = {"scorer.checkpoint": meta["file_digest"]}  # the run's identity
         labelled = label_elevation(meta)
         if elevation_deg is not None and (
                 labelled is None or not np.allclose(np.asarray(elevation_deg, float), labelled)):

@@ -31,7 +31,14 @@ from polo.metrics.paired import PairedDiff, paired_difference, wilson
 from polo.metrics.search import CSV_FIELDS as OUTCOME_CSV_FIELDS
 from polo.metrics.search import csv_fields as outcome_csv
 from polo.metrics.search import outcomes_markdown
-from polo.provenance import digest, display_path, record_precision, strip_config
+from polo.provenance import (
+    digest,
+    display_path,
+    input_changes,
+    record_inputs,
+    record_precision,
+    strip_config,
+)
 from polo.results import atomic_path, read_episodes, write_text_atomic
 
 # (record key, column title, scale, decimals): the paper's columns
@@ -101,6 +108,14 @@ class Row:
     missing: int = 0  # requested episodes not recorded (incomplete runs)
     not_requested: int = 0  # recorded episodes outside the latest request (not counted)
     code_hashes: set = field(default_factory=set)
+    inputs: dict = field(default_factory=dict)  # canonical JSON of record_inputs -> episodes
+
+    @property
+    def input_changes(self) -> list[str]:
+        """What differs between the inputs this row's episodes were run with (loaded files,
+        package versions, render backend, precision; :func:`polo.provenance.input_changes`)."""
+        runs = [json.loads(k) for k in self.inputs]
+        return sorted({c for a in runs for b in runs for c in input_changes(a, b)})
 
     @property
     def key(self) -> RowKey:
@@ -327,6 +342,8 @@ def build_table(sweep_dir: str | Path, *, exclude: str | Path | None = None,
             row.episodes.append(rec)
             if rec.get("code_hash"):
                 row.code_hashes.add(str(rec["code_hash"]))
+            ident = json.dumps(record_inputs(rec), sort_keys=True)
+            row.inputs[ident] = row.inputs.get(ident, 0) + 1
     out = list(rows.values())
     _label_variants(out)
     mixed = [r for r in out if len(r.code_hashes) > 1]
@@ -337,6 +354,14 @@ def build_table(sweep_dir: str | Path, *, exclude: str | Path | None = None,
                           f"{r.detector} {r.split} (code_hash {', '.join(sorted(r.code_hashes))}"
                           f"; run dirs {', '.join(r.run_dirs)}); re-run them with one code "
                           "version or pass runner.accept_code_change=true")
+    mixed = [r for r in out if r.input_changes]
+    if mixed and not accept_code_change:
+        r = mixed[0]
+        raise ConfigError("runner.accept_code_change", f"{len(mixed)} row(s) mix episodes run "
+                          f"with different inputs, e.g. {r.agent} beta={_fmt_beta(r.beta)} "
+                          f"{r.detector} {r.split} ({'; '.join(r.input_changes[:3])}; run dirs "
+                          f"{', '.join(r.run_dirs)}); re-run them with one set or pass "
+                          "runner.accept_code_change=true")
     return Table(
         rows=out,
         failed=[r for r in runs if r.error is not None],
@@ -645,6 +670,16 @@ def to_markdown(table: Table, paper: dict | None = None, order: list[str] | None
         lines += ["", "## Corrupt lines (skipped)", ""]
         lines += [f"- `{r.path.relative_to(table.sweep_dir)}/episodes.jsonl`: line(s) "
                   f"{', '.join(map(str, r.corrupt_lines))}" for r in table.corrupt]
+    mixed = [r for r in rows if len(r.code_hashes) > 1 or r.input_changes]
+    if mixed:
+        lines += ["", "## Rows that mix code or inputs (runner.accept_code_change=true)", ""]
+        for r in mixed:
+            parts = []
+            if len(r.code_hashes) > 1:
+                parts.append(f"code_hash {', '.join(sorted(r.code_hashes))}")
+            if r.input_changes:
+                parts.append(f"inputs: {'; '.join(r.input_changes)}")
+            lines.append(f"- {row_name(paper, r)} ({r.split}): {' | '.join(parts)}")
     dup = [r for r in rows if r.duplicates]
     if dup:
         lines += ["", "## Duplicate episodes (counted once)", ""]
@@ -660,7 +695,7 @@ def to_csv(table: Table, paper: dict | None = None, order: list[str] | None = No
     # the authors' aggregates (SPL over all episodes is spl_mean)
     fields += ["success_wilson_lo", "success_wilson_hi"] + [f"{k}_sum_ratio" for k in RATIOS]
     fields += [f"paper_{k}" for k, _, _, _ in COLUMNS] + OUTCOME_CSV_FIELDS
-    fields += ["duplicates", "run_dirs"]
+    fields += ["duplicates", "run_dirs", "code_hashes", "input_changes"]
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=fields, lineterminator="\n")
     w.writeheader()
@@ -674,7 +709,8 @@ def to_csv(table: Table, paper: dict | None = None, order: list[str] | None = No
                "beta": "" if r.beta is None else f"{r.beta:g}", "detector": r.detector,
                "split": r.split, "episodes": len(r.episodes),
                "status": r.status, "variant": r.label, "duplicates": r.duplicates,
-               "run_dirs": ";".join(r.run_dirs), **outcome_csv(r.episodes)}
+               "run_dirs": ";".join(r.run_dirs), "code_hashes": ";".join(sorted(r.code_hashes)),
+               "input_changes": ";".join(r.input_changes), **outcome_csv(r.episodes)}
         for k, _, s, _ in COLUMNS:
             m, h = r.metric(k, s)
             rec[f"{k}_mean"], rec[f"{k}_ci95"] = num(m), num(h)

@@ -10,6 +10,7 @@ previous baseline) still load.
 
 from __future__ import annotations
 
+import io
 import zipfile
 from pathlib import Path
 
@@ -20,6 +21,7 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
 from polo.errors import CheckpointError
+from polo.provenance import file_digest
 from polo.rl.obs import ObsSpec, observation_space
 
 TRAIN_COMMAND = "python run.py runner=train_rl"
@@ -83,7 +85,7 @@ def algorithm_class(algo: str):
     raise ValueError(f"unknown RL algorithm {algo!r}; expected one of {ALGORITHMS}")
 
 
-def zip_data(path: str | Path) -> dict:
+def zip_data(path) -> dict:
     """The ``data`` record SB3 saves in a model zip (class names, timesteps, attributes)."""
     import json
 
@@ -91,7 +93,7 @@ def zip_data(path: str | Path) -> dict:
         return json.loads(z.read("data"))
 
 
-def policy_algorithm(path: str | Path) -> str:
+def policy_algorithm(path) -> str:
     """Which algorithm wrote the SB3 zip at ``path`` (from its saved policy class's module)."""
     data = zip_data(path)
     module = str(data.get("policy_class", {}).get("__module__", ""))
@@ -104,7 +106,14 @@ def is_recurrent(model) -> bool:
 
 def load_policy(path: str | Path, *, device: str = "cpu", env=None):
     """Load a policy file written by ``runner=train_rl`` (recurrent or memory-less PPO);
-    returns ``(model, ObsSpec)``.
+    returns ``(model, ObsSpec)`` (:func:`load_policy_file` with the file's digest too)."""
+    model, spec, _ = load_policy_file(path, device=device, env=env)
+    return model, spec
+
+
+def load_policy_file(path: str | Path, *, device: str = "cpu", env=None):
+    """:func:`load_policy`, returning ``(model, ObsSpec, digest)``: the digest of the bytes
+    loaded (:func:`polo.provenance.file_digest`, part of a run's identity).
 
     Raises :class:`CheckpointError` (one line naming the file and the command that makes one)
     when the file is missing, corrupt, or not a POLo RL policy.
@@ -114,9 +123,11 @@ def load_policy(path: str | Path, *, device: str = "cpu", env=None):
     if not path.is_file():
         raise CheckpointError(f"RL policy not found: {path}; {hint}")
     try:
-        if not zipfile.is_zipfile(path):
+        data = path.read_bytes()  # loaded from these bytes, which the run's identity hashes
+        if not zipfile.is_zipfile(io.BytesIO(data)):
             raise ValueError("not a zip archive")
-        model = algorithm_class(policy_algorithm(path)).load(path, env=env, device=device)
+        model = algorithm_class(policy_algorithm(io.BytesIO(data))).load(
+            io.BytesIO(data), env=env, device=device)
     except Exception as exc:  # noqa: BLE001 - any failure to load is a bad file
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise CheckpointError(f"corrupt RL policy {path} ({msg}); {hint}") from None
@@ -129,7 +140,7 @@ def load_policy(path: str | Path, *, device: str = "cpu", env=None):
         raise CheckpointError(f"{path}: bad observation spec ({exc}); {hint}") from None
     if model.observation_space != observation_space(spec):
         raise CheckpointError(f"{path}: observation space does not match its spec; {hint}")
-    return model, spec
+    return model, spec, file_digest(data)
 
 
 def choose_action(probs: np.ndarray, rng: np.random.Generator, *, deterministic: bool,
