@@ -10,30 +10,24 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from omegaconf import OmegaConf
 
 from polo.config import dirname, sweep_name_of
 from polo.errors import ConfigError, PoloError, check_int
 from polo.metrics.table import build_table, find_run_dirs, incomplete_runs, to_markdown
 from polo.provenance import config_hash, source_hash
 from polo.results import append_jsonl
-from polo.testing import compose_config
+from polo.testing import compose_config, eval_runner, run_records
 
 ROOT = Path(__file__).resolve().parents[1]
 FAST = ["agent=random", "runner.max_steps=8", "runner.progress=false", "runner.split=val"]
 
 
 def _runner(run_dir: Path, *overrides):
-    from hydra.utils import instantiate
-
-    cfg = compose_config([*FAST, *overrides], run_dir)
-    runner = instantiate(cfg.runner, _convert_="partial")
-    runner.config = OmegaConf.to_container(cfg, resolve=True, throw_on_missing=False)
-    return runner
+    return eval_runner(run_dir, [*FAST, *overrides])
 
 
 def _records(run_dir: Path) -> list[dict]:
-    return [json.loads(x) for x in (run_dir / "episodes.jsonl").read_text().splitlines()]
+    return run_records(run_dir)
 
 
 def _rewrite(run_dir: Path, **changes) -> None:

@@ -9,27 +9,21 @@ from pathlib import Path
 
 import pytest
 import torch
-from omegaconf import OmegaConf
 
 from polo import provenance
 from polo.errors import ConfigError
 from polo.metrics.table import build_table, to_csv, to_markdown
-from polo.testing import compose_config, make
+from polo.testing import eval_runner, make, run_records
 
 FAST = ["runner.max_steps=6", "runner.progress=false", "runner.split=val"]
 
 
 def _runner(run_dir: Path, *overrides):
-    from hydra.utils import instantiate
-
-    cfg = compose_config([*FAST, *overrides], run_dir)
-    runner = instantiate(cfg.runner, _convert_="partial")
-    runner.config = OmegaConf.to_container(cfg, resolve=True, throw_on_missing=False)
-    return runner
+    return eval_runner(run_dir, [*FAST, *overrides])
 
 
 def _records(run_dir: Path) -> list[dict]:
-    return [json.loads(x) for x in (run_dir / "episodes.jsonl").read_text().splitlines()]
+    return run_records(run_dir)
 
 
 def _checkpoint(path: Path, seed: int) -> Path:

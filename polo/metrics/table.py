@@ -346,28 +346,32 @@ def build_table(sweep_dir: str | Path, *, exclude: str | Path | None = None,
             row.inputs[ident] = row.inputs.get(ident, 0) + 1
     out = list(rows.values())
     _label_variants(out)
-    mixed = [r for r in out if len(r.code_hashes) > 1]
-    if mixed and not accept_code_change:
-        r = mixed[0]
-        raise ConfigError("runner.accept_code_change", f"{len(mixed)} row(s) mix episodes of "
-                          f"different code, e.g. {r.agent} beta={_fmt_beta(r.beta)} "
-                          f"{r.detector} {r.split} (code_hash {', '.join(sorted(r.code_hashes))}"
-                          f"; run dirs {', '.join(r.run_dirs)}); re-run them with one code "
-                          "version or pass runner.accept_code_change=true")
-    mixed = [r for r in out if r.input_changes]
-    if mixed and not accept_code_change:
-        r = mixed[0]
-        raise ConfigError("runner.accept_code_change", f"{len(mixed)} row(s) mix episodes run "
-                          f"with different inputs, e.g. {r.agent} beta={_fmt_beta(r.beta)} "
-                          f"{r.detector} {r.split} ({'; '.join(r.input_changes[:3])}; run dirs "
-                          f"{', '.join(r.run_dirs)}); re-run them with one set or pass "
-                          "runner.accept_code_change=true")
+    if not accept_code_change:
+        _refuse_mixed(out)
     return Table(
         rows=out,
         failed=[r for r in runs if r.error is not None],
         corrupt=[r for r in runs if r.corrupt_lines],
         sweep_dir=sweep_dir,
     )
+
+
+def _refuse_mixed(rows: list[Row]) -> None:
+    """ConfigError naming the first row that mixes episodes of different code (``code_hash``)
+    or inputs (:attr:`Row.input_changes`)."""
+    for what, mixes in (("code", lambda r: sorted(r.code_hashes) if len(r.code_hashes) > 1
+                         else []),
+                        ("inputs", lambda r: r.input_changes)):
+        mixed = [r for r in rows if mixes(r)]
+        if mixed:
+            r = mixed[0]
+            detail = (f"code_hash {', '.join(mixes(r))}" if what == "code"
+                      else "; ".join(mixes(r)[:3]))
+            raise ConfigError("runner.accept_code_change", f"{len(mixed)} row(s) mix episodes "
+                              f"of different {what}, e.g. {r.agent} beta={_fmt_beta(r.beta)} "
+                              f"{r.detector} {r.split} ({detail}; run dirs "
+                              f"{', '.join(r.run_dirs)}); re-run them with one code version "
+                              "and one set of inputs or pass runner.accept_code_change=true")
 
 
 def _label_variants(rows: list[Row]) -> None:

@@ -41,6 +41,25 @@ def compose_config(overrides=(), output_dir: str | Path | None = None) -> DictCo
     return compose_with_runtime(overrides, output_dir or "outputs/adhoc")
 
 
+
+def eval_runner(run_dir: str | Path, overrides: Sequence[str] = ()):
+    """The runner of the composed config for ``overrides`` (``runner=eval`` unless they name
+    another), instantiated as ``run.py`` does, writing into ``run_dir``."""
+    from hydra.utils import instantiate
+
+    cfg = compose_config(list(overrides), run_dir)
+    runner = instantiate(cfg.runner, _convert_="partial")
+    runner.config = OmegaConf.to_container(cfg, resolve=True, throw_on_missing=False)
+    return runner
+
+
+def run_records(run_dir: str | Path) -> list[dict]:
+    """The records of ``<run_dir>/episodes.jsonl``, in file order."""
+    import json
+
+    text = (Path(run_dir) / "episodes.jsonl").read_text()
+    return [json.loads(x) for x in text.splitlines()]
+
 @functools.cache
 def _resolved(node: str, overrides: tuple[str, ...]):
     from hydra.core.hydra_config import HydraConfig
