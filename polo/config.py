@@ -16,7 +16,8 @@ from pathlib import Path
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import InterpolationToMissingValueError, MissingMandatoryValue
 
-from polo.errors import ConfigError, PoloError
+from polo.errors import ConfigError, PoloError, RunDirBusy
+from polo.results import write_text_atomic
 
 log = logging.getLogger("polo")
 
@@ -112,6 +113,17 @@ def objective_of(result, key: str | None):
     return float(value)
 
 
+def check_launcher(launcher) -> None:
+    """ConfigError for launcher settings that would fail inside the launcher with its own
+    traceback: joblib's ``n_jobs`` must be a whole number other than 0 (-1: every core)."""
+    if launcher is None or "joblib" not in str(launcher.get("_target_", "")):
+        return
+    n = launcher.get("n_jobs")
+    if n is not None and (isinstance(n, bool) or not isinstance(n, int) or n == 0):
+        raise ConfigError("hydra.launcher.n_jobs", f"{n!r} runs no job; give how many jobs "
+                          "run at once (a positive whole number, or -1 for every core)")
+
+
 def composition_error(exc: BaseException) -> str | None:
     """One line for an error Hydra raises while composing the command line's config (an unknown
     option or key, an override it cannot parse), else None. ``run.py`` prints it and exits 2, as
@@ -184,6 +196,12 @@ def run_from_config(cfg: DictConfig):
     from hydra.utils import instantiate
 
     multirun = HydraConfig.initialized() and HydraConfig.get().mode == RunMode.MULTIRUN
+    if multirun:  # this sweep's own record of its jobs (polo.sweep_jobs)
+        from polo import sweep_jobs
+
+        hc = HydraConfig.get()
+        job = (hc.sweep.dir, hc.runtime.output_dir, hc.job.num)
+        sweep_jobs.record(*job, "started")
     try:
         missing = sorted(k for k in OmegaConf.missing_keys(cfg) if not k.startswith("hydra."))
         if missing:
@@ -194,16 +212,25 @@ def run_from_config(cfg: DictConfig):
         runner = instantiate(cfg.runner, _convert_="partial")
         if hasattr(runner, "config"):
             runner.config = resolved  # record the resolved config with the results
-        return objective_of(runner.run(), cfg.get("objective"))
+        result = objective_of(runner.run(), cfg.get("objective"))
+        if multirun:
+            sweep_jobs.record(*job, "ok")
+        return result
     except Exception as exc:  # noqa: BLE001 - turned into one line or re-raised
         user = _user_error(exc)
         if user is None and isinstance(_root(exc), MemoryError):
             user = PoloError(f"out of memory: {_root(exc)} (lower the sizes in the config, "
                              "e.g. mapper.extent_x / mapper.resolution or data.batch_size)")
         if multirun:
-            out = Path(HydraConfig.get().runtime.output_dir)
-            out.mkdir(parents=True, exist_ok=True)
-            (out / "error.txt").write_text(traceback.format_exc())
+            # the error goes into the job's run dir unless another process holds that dir
+            if not isinstance(user, RunDirBusy):
+                try:
+                    out = Path(HydraConfig.get().runtime.output_dir)
+                    out.mkdir(parents=True, exist_ok=True)
+                    write_text_atomic(out / "error.txt", traceback.format_exc())
+                except OSError as err:  # a full disk: the log and the job's status still say it
+                    log.warning("cannot write error.txt: %s", os_error_line(err) or err)
+            sweep_jobs.record(*job, "failed", str(user or exc))
             log.error("job failed: %s", user or exc)
             return None
         if user is not None:

@@ -29,6 +29,10 @@ class DataFileError(PoloError):
     """A data or results file is missing or corrupt."""
 
 
+class RunDirBusy(PoloError):
+    """Another process holds the run dir's lock: this one must not write anything into it."""
+
+
 def check_range(
     key: str,
     value: float,

@@ -17,11 +17,14 @@ from __future__ import annotations
 
 import logging
 import os
+import sys
 from pathlib import Path
 from typing import Any
 
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
+
+from polo.errors import ConfigError
 
 log = logging.getLogger(__name__)
 
@@ -63,15 +66,24 @@ class SweepNameCallback(Callback):
     computed from the sweep's own overrides when it starts, before any job resolves it."""
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
-        from polo.config import SWEEP_NAME_ENV, sweep_name_of
+        from polo.config import SWEEP_NAME_ENV, check_launcher, sweep_name_of
+        from polo.sweep_jobs import SWEEP_ID_ENV, new_sweep_id
+
+        try:
+            check_launcher(OmegaConf.select(config, "hydra.launcher", default=None))
+        except ConfigError as exc:  # Hydra would only warn of an Exception raised here
+            print(f"error: {exc}", file=sys.stderr)
+            raise SystemExit(2) from None
 
         os.environ[SWEEP_NAME_ENV] = sweep_name_of(
             OmegaConf.select(config, "hydra.overrides.task", default=[]))
+        # the id under which this sweep's jobs record how they ended (polo.sweep_jobs)
+        os.environ[SWEEP_ID_ENV] = new_sweep_id()
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         from polo.config import SWEEP_NAME_ENV
 
-        os.environ.pop(SWEEP_NAME_ENV, None)
+        os.environ.pop(SWEEP_NAME_ENV, None)  # (the sweep id stays for the table callback)
 
 
 class TableCallback(Callback):
@@ -88,14 +100,12 @@ class TableCallback(Callback):
         self.enabled, self.paper, self.plot = enabled, paper, plot
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
-        from polo.metrics.table import find_run_dirs, incomplete_runs
-
         sweep_dir = Path(str(config.hydra.sweep.dir))
         SWEEP_STATUS.clear()
         if sweep_dir.is_dir():
-            runs = find_run_dirs(sweep_dir)
-            SWEEP_STATUS["failed"] = [str(r.path) for r in runs if r.error is not None]
-            SWEEP_STATUS["incomplete"] = [str(r.path) for r in incomplete_runs(runs)]
+            from polo.sweep_jobs import sweep_status
+
+            SWEEP_STATUS.update(sweep_status(sweep_dir))
             for key in ("failed", "incomplete"):
                 if SWEEP_STATUS[key]:
                     log.error("%d %s job(s) in %s: %s", len(SWEEP_STATUS[key]), key, sweep_dir,

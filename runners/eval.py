@@ -29,7 +29,14 @@ from pathlib import Path
 from tqdm.auto import tqdm
 
 from polo.episode import run_episode
-from polo.errors import ConfigError, PoloError, check_choice, check_int, check_range
+from polo.errors import (
+    ConfigError,
+    PoloError,
+    RunDirBusy,
+    check_choice,
+    check_int,
+    check_range,
+)
 from polo.metrics.episode import METRIC_KEYS, aggregate
 from polo.metrics.search import summarise as search_summary
 from polo.metrics.sightings import GoalSightingHook
@@ -76,7 +83,7 @@ class RunDirLock:
             other = os.pread(fd, 64, 0).decode(errors="replace").strip() or "?"
             os.close(fd)
             if exc.errno in (errno.EAGAIN, errno.EACCES, errno.EWOULDBLOCK):
-                raise PoloError(f"{display_path(self.path.parent)}: another process (pid "
+                raise RunDirBusy(f"{display_path(self.path.parent)}: another process (pid "
                                 f"{other}) is running in this run dir; wait for it or choose "
                                 "another hydra.run.dir") from None
             raise
@@ -331,7 +338,7 @@ class EvalRunner:
         except BaseException:
             exit_code = 1
             try:
-                (self.output_dir / "error.txt").write_text(traceback.format_exc())
+                write_text_atomic(self.output_dir / "error.txt", traceback.format_exc())
             except OSError:
                 pass  # a full or read-only disk: the error itself is reported by the caller
             raise

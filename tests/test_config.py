@@ -91,6 +91,15 @@ def test_unknown_option_lists_choices(tmp_path):
     assert not [d for d in (tmp_path / "s").iterdir() if d.is_dir()]
 
 
+def test_a_joblib_sweep_of_zero_jobs_is_one_line(tmp_path):
+    r = _run("-m", "agent=random", "runner.episodes=1", "hydra/launcher=joblib",
+             "hydra.launcher.n_jobs=0", f"hydra.sweep.dir={tmp_path}/s")
+    assert r.returncode == 2, r.stderr[-2000:]
+    lines = [ln for ln in r.stderr.strip().splitlines() if ln.strip()]
+    assert lines == [ln for ln in lines if "hydra.launcher.n_jobs: 0 runs no job" in ln], lines
+    assert not list((tmp_path / "s").glob("*/run_request.json"))  # no job ran
+
+
 def test_ctrl_c_ends_in_one_line_and_keeps_the_episodes_written(tmp_path):
     import signal
     import time

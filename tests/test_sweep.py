@@ -141,3 +141,33 @@ def test_default_sweep_dir_gets_table_and_is_resumable(tmp_path):
     assert r.returncode == 0, r.stderr[-3000:]
     assert len(list((tmp_path / "multirun").iterdir())) == 1
     assert {n: (sweep / n / "episodes.jsonl").read_bytes() for n in names} == first
+
+
+def test_a_sweep_sharing_its_dir_is_judged_on_its_own_jobs(tmp_path):
+    """Another sweep's job that is still running in the same sweep dir (locked, part-way) neither
+    fails this sweep nor gets an error.txt from a job of this one that its lock refused."""
+    from polo.sweep_jobs import JOBS_DIR
+    from polo.testing import eval_runner
+    from runners.eval import RunDirLock
+
+    fast = ["agent=random", "runner.episodes=1", "runner.max_steps=8", "runner.progress=false",
+            "runner.split=val"]
+    other = tmp_path / "other"
+    eval_runner(other, fast).run()
+    request = json.loads((other / "run_request.json").read_text())
+    request["episode_ids"].append("val_h20000_e001")  # part-way: one of two episodes recorded
+    (other / "run_request.json").write_text(json.dumps(request))
+    lock = RunDirLock(other)
+    lock.acquire()  # as the other sweep's job holds it while it runs
+    try:
+        r = run("-m", *fast, f"hydra.sweep.dir={tmp_path}")
+        assert r.returncode == 0, r.stderr[-3000:]
+        [mine] = list((tmp_path / JOBS_DIR).glob("*/job_00000.json"))
+        assert json.loads(mine.read_text())["state"] == "ok"
+        r = run("-m", *fast, f"hydra.sweep.dir={tmp_path}", "hydra.sweep.subdir=other")
+        assert r.returncode == 1 and "another process" in r.stdout + r.stderr
+        assert not (other / "error.txt").exists()  # nothing written into a dir it does not hold
+    finally:
+        lock.release()
+    [row] = table_rows(tmp_path)  # the two run dirs hold one config: one row, not failed
+    assert "other" in row["run_dirs"].split(";") and row["status"].startswith("incomplete")
