@@ -307,6 +307,19 @@ def test_fractional_and_oversized_requests_are_refused(tmp_path):
             _runner(tmp_path / "x", *over)
     with pytest.raises(ConfigError, match="test split has 200 episodes"):
         _runner(tmp_path / "t", "runner.split=test", "runner.episodes=500").run()
+    # val and train draw houses from their own seed ranges: a request beyond them stops at once
+    with pytest.raises(ConfigError, match="runner.episodes: 900000 val episodes need more houses"):
+        _runner(tmp_path / "v", "runner.episodes=900000").run()
+    assert not (tmp_path / "v" / "episodes.jsonl").exists()
+
+
+def test_building_many_houses_shows_progress(monkeypatch, capsys):
+    from polo.sim import episodes
+    from polo.testing import make_sim
+
+    monkeypatch.setattr(episodes, "PROGRESS_HOUSES", 1)
+    assert len(make_sim().episodes("val", 25)) == 25  # 3 new houses
+    assert "building val houses" in capsys.readouterr().err
 
 
 # -- 10. summary.json: strict JSON, and the same episodes as the table ----------------------------

@@ -18,6 +18,7 @@ import math
 import zlib
 
 import numpy as np
+from tqdm.auto import tqdm
 
 from polo.errors import ConfigError, PoloError, check_choice, check_range
 from polo.sim.catalogue import OBJECT_CATEGORIES
@@ -27,6 +28,9 @@ from polo.sim.world import disc_clearance_sq
 from polo.types import CameraSpec, EpisodeSpec, EpisodeTruth, House, Kind, Pose
 
 SPLIT_SEED_BASE = {"test": 10_000, "val": 20_000, "train": 100_000}
+# a split's house seeds stay below this, so no two splits ever share a house
+SPLIT_SEED_END = {"test": 20_000, "val": 100_000, "train": 1_000_000}
+PROGRESS_HOUSES = 50  # building more new houses than this shows a progress bar
 DEFAULT_SPLIT_COUNT = {"val": 100, "train": 1000}
 
 
@@ -87,9 +91,18 @@ class EpisodeDataset:
         else:
             count = DEFAULT_SPLIT_COUNT[split] if count is None else int(count)
             n_houses = -(-count // self.episodes_per_house)
+            most = (SPLIT_SEED_END[split] - SPLIT_SEED_BASE[split]) * self.episodes_per_house
+            if count > most:
+                raise ConfigError("runner.episodes", f"{count} {split} episodes need more "
+                                  f"houses than the split's seeds hold (at most {most}: "
+                                  f"{self.episodes_per_house} per house, seeds "
+                                  f"{SPLIT_SEED_BASE[split]}-{SPLIT_SEED_END[split] - 1})")
         if count <= 0:
             return []
         seeds = self._split_houses.setdefault(split, [])
+        new_houses = max(0, n_houses - len(seeds))
+        bar = tqdm(total=new_houses, desc=f"building {split} houses", unit="house",
+                   disable=new_houses <= PROGRESS_HOUSES, mininterval=1.0, leave=False)
         out: dict[tuple[int, int], EpisodeSpec] = {}
         used: dict[int, set] = {}
         next_seed = SPLIT_SEED_BASE[split] + (
@@ -102,8 +115,13 @@ class EpisodeDataset:
                 h, e = j // self.episodes_per_house, j % self.episodes_per_house
             while True:
                 while h >= len(seeds):
+                    if next_seed >= SPLIT_SEED_END[split]:
+                        raise ConfigError("runner.episodes", f"{count} {split} episodes need "
+                                          f"houses beyond the split's last seed "
+                                          f"({SPLIT_SEED_END[split] - 1})")
                     seeds.append(next_seed)
                     next_seed += 1
+                    bar.update(1)
                 ep = self._make_episode(split, seeds[h], e, used.setdefault(seeds[h], set()))
                 if ep is not None:
                     break
@@ -112,6 +130,7 @@ class EpisodeDataset:
                     break
                 del seeds[h]  # unsolvable house: the next seed takes its place
             out[(h, e)] = ep
+        bar.close()
         if split == "test":
             return [out[(j % n_houses, j // n_houses)] for j in range(count)]
         return [
