@@ -195,6 +195,8 @@ def run_from_config(cfg: DictConfig):
     from hydra.types import RunMode
     from hydra.utils import instantiate
 
+    # a log file on a full disk must not print a traceback per message over the one-line error
+    logging.raiseExceptions = False
     multirun = HydraConfig.initialized() and HydraConfig.get().mode == RunMode.MULTIRUN
     if multirun:  # this sweep's own record of its jobs (polo.sweep_jobs)
         from polo import sweep_jobs
