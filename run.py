@@ -1,6 +1,7 @@
 """POLo entry point: ``python run.py [group=option ...] [key=value ...]`` (see conf/)."""
 
 import os
+import signal
 import sys
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -26,7 +27,15 @@ def main(cfg: DictConfig):
     return run_from_config(cfg)
 
 
+def _terminated(signum, frame):
+    """SIGTERM (a cluster's preemption, ``kill``): one line, exit 143, as Ctrl-C does."""
+    print("terminated (results written so far are kept; the same command resumes)",
+          file=sys.stderr)
+    raise SystemExit(143)
+
+
 if __name__ == "__main__":
+    signal.signal(signal.SIGTERM, _terminated)
     try:
         main()
     except KeyboardInterrupt:

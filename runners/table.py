@@ -52,7 +52,8 @@ class TableRunner:
             raise ConfigError("runner.sweep_dir", "not set; pass runner.sweep_dir=<sweep dir>")
         self.sweep_dir = Path(sweep_dir)
         if not self.sweep_dir.is_dir():
-            raise ConfigError("runner.sweep_dir", f"{self.sweep_dir} does not exist")
+            what = "is not a directory" if self.sweep_dir.exists() else "does not exist"
+            raise ConfigError("runner.sweep_dir", f"{self.sweep_dir} {what}")
         self.output_dir = Path(output_dir) if output_dir else self.sweep_dir
         if paper is not None and not isinstance(paper, dict):
             raise ConfigError("runner.paper", f"expected a mapping, got {type(paper).__name__}")

@@ -100,7 +100,10 @@ def test_a_joblib_sweep_of_zero_jobs_is_one_line(tmp_path):
     assert not list((tmp_path / "s").glob("*/run_request.json"))  # no job ran
 
 
-def test_ctrl_c_ends_in_one_line_and_keeps_the_episodes_written(tmp_path):
+@pytest.mark.parametrize("sig,code,says", [("SIGINT", 130, "interrupted"),
+                                           ("SIGTERM", 143, "terminated")])
+def test_ctrl_c_ends_in_one_line_and_keeps_the_episodes_written(tmp_path, sig, code, says):
+    """Ctrl-C (SIGINT) and a cluster's preemption (SIGTERM)."""
     import signal
     import time
 
@@ -113,10 +116,10 @@ def test_ctrl_c_ends_in_one_line_and_keeps_the_episodes_written(tmp_path):
     deadline = time.time() + 180
     while time.time() < deadline and not (records.exists() and records.read_text().count("\n")):
         time.sleep(0.2)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(getattr(signal, sig))
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, err[-2000:]
-    assert "Traceback" not in err and err.strip().splitlines()[-1].startswith("interrupted")
+    assert proc.returncode == code, err[-2000:]
+    assert "Traceback" not in err and err.strip().splitlines()[-1].startswith(says)
     kept = [ln for ln in records.read_text().splitlines() if ln.strip()]
     assert kept and all(ln.startswith("{") and ln.endswith("}") for ln in kept)
 

@@ -57,7 +57,8 @@ def load_checkpoint(path: str | Path, *, device: str = "cpu") -> tuple[PoloUNet,
     path = Path(path)
     hint = f"make it with: {MAKE_COMMAND}"
     if not path.is_file():
-        raise CheckpointError(f"POLoNet checkpoint {path} not found; {hint}")
+        what = "is not a file" if path.exists() else "not found"
+        raise CheckpointError(f"POLoNet checkpoint {path} {what}; {hint}")
     try:
         data = path.read_bytes()
     except OSError as exc:
