@@ -179,3 +179,29 @@ def test_a_full_or_read_only_disk_ends_in_one_line(tmp_path):
     finally:
         for d in mounts:
             subprocess.run(["umount", str(d)], capture_output=True)
+
+
+@pytest.mark.parametrize("size", ["64k", "96k", "160k"])
+def test_a_disk_that_fills_during_a_sweep_leaves_no_traceback_or_torn_file(tmp_path, size):
+    """Wherever the disk fills (Hydra's set-up of a job, a job's results, the table): no
+    traceback, exit 1 (a job or the table failed) or 2 (Hydra's set-up), no empty error.txt, no
+    temporary file, every recorded line whole. Skipped where this user may not mount."""
+    d = tmp_path / "disk"
+    d.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(d)],
+                      capture_output=True).returncode != 0:
+        pytest.skip("cannot mount a tmpfs here")
+    try:
+        r = _run("-m", "agent=random,fbe", "runner.episodes=3", "runner.max_steps=50",
+                 "runner.progress=false", f"hydra.sweep.dir={d}/sw")
+        out = r.stdout + r.stderr
+        assert r.returncode in (1, 2), out[-3000:]
+        assert "Traceback" not in out and "Logging error" not in out, out[-3000:]
+        assert "No space left" in out or "no space left" in out
+        assert not [f for f in d.rglob("error.txt") if f.stat().st_size == 0]
+        assert not list(d.rglob("*.tmp"))
+        for f in d.rglob("episodes.jsonl"):
+            assert all(ln.startswith("{") and ln.endswith("}")
+                       for ln in f.read_text().splitlines())
+    finally:
+        subprocess.run(["umount", str(d)], capture_output=True)
