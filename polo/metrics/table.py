@@ -795,10 +795,10 @@ def write_table(sweep_dir: str | Path, output_dir: str | Path | None = None, *,
     if touches(table, paper):
         files["claims.json"] = json.dumps(check_claims(table, paper), indent=1,
                                           ensure_ascii=False) + "\n"
+    if plot:  # first: a plot that fails leaves the earlier table's files together, unmixed
+        plot_curves(table, out / "curves.png", paper, order)
     for name, text in files.items():
         write_text_atomic(out / name, text)
-    if plot:
-        plot_curves(table, out / "curves.png", paper, order)
     for run in table.failed:
         log.warning("failed job %s: %s", run.path, run.error)
     for run in table.corrupt:
