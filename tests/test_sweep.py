@@ -132,7 +132,7 @@ def test_default_sweep_dir_gets_table_and_is_resumable(tmp_path):
     [sweep] = list((tmp_path / "multirun").iterdir())
     assert sweep.name == ("agent=fbe,random,runner.episodes=1,runner.max_steps=20,"
                           "runner.progress=false")
-    names = sorted(d.name for d in sweep.iterdir() if d.is_dir())
+    names = sorted(d.name for d in sweep.iterdir() if d.is_dir() and d.name != ".jobs")
     assert names == ["agent=fbe,runner.max_steps=20", "agent=random,runner.max_steps=20"]
     assert_table_files(sweep)
     assert {row["agent"] for row in table_rows(sweep)} == {"fbe", "random"}
