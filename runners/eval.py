@@ -97,6 +97,21 @@ class RunDirLock:
             self._fd = None
 
 
+def other_code_line(where: str, done: list[dict], mine: str, *, seeded: bool) -> str:
+    """Why a run dir holding episodes of other code is refused, and the three ways on: run the
+    commit that wrote them (a git worktree), start afresh, or mix them."""
+    other = sorted({str(r.get("code_hash")) for r in done if r.get("code_hash") != mine})
+    commits = sorted({str(r.get("code_version", "")).partition("+")[2].removesuffix("-dirty")
+                      for r in done if r.get("code_hash") != mine} - {""})
+    by = f", run by commit {', '.join(commits)}" if commits else ""
+    same = (f"extend them with that code (git worktree add ../polo-{commits[0]} {commits[0]}, "
+            "and run there), " if len(commits) == 1 else "")
+    fresh = ("start afresh with runner.seed_records=null" if seeded
+             else "resume in a new hydra.run.dir")
+    return (f"{where} holds episodes of other code (code_hash {', '.join(other)}{by}; this code "
+            f"is {mine}); {same}{fresh}, or pass runner.accept_code_change=true to mix them")
+
+
 def _os_error(path: Path, exc: OSError) -> PoloError:
     """A one-line error for a results directory that cannot be written."""
     why = {errno.ENOSPC: "no space left on the device", errno.EDQUOT: "disk quota exceeded",
@@ -227,10 +242,8 @@ class EvalRunner:
             other = sorted({str(r.get("code_hash")) for r in done
                             if r.get("code_hash") != mine_code})
             if other and not self.accept_code_change:
-                raise ConfigError("runner.accept_code_change", f"{where} holds episodes of "
-                                  f"other code (code_hash {', '.join(other)}; this code is "
-                                  f"{mine_code}); resume in a new hydra.run.dir, or pass "
-                                  "runner.accept_code_change=true to mix them")
+                raise ConfigError("runner.accept_code_change",
+                                  other_code_line(where, done, mine_code, seeded=False))
             changed = sorted({c for r in done
                               for c in input_changes(record_inputs(r), self._inputs)})
             if changed and not self.accept_code_change:
@@ -255,6 +268,11 @@ class EvalRunner:
                 if r.get("config_hash") in ours and r.get("episode_id") in wanted]
         log.info("runner.seed_records: %d of %d records of %s belong to this run", len(mine),
                  len(records), display_path(path))
+        here = source_hash()
+        if not self.accept_code_change and any(r.get("code_hash") != here for r in mine):
+            # refused before a record is copied: the run dir stays empty, the message exact
+            raise ConfigError("runner.accept_code_change", other_code_line(
+                f"runner.seed_records {display_path(path)}", mine, here, seeded=True))
         try:
             for r in mine:
                 append_jsonl(self.episodes_path, r)

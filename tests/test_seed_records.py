@@ -115,3 +115,26 @@ def test_a_corrupt_records_file_is_one_line_and_a_missing_one_starts_afresh(tmp_
     res = _run("runner.episodes=1", f"runner.seed_records={tmp_path / 'none.jsonl.gz'}",
                f"hydra.run.dir={tmp_path / 'b'}")
     assert res.returncode == 0 and len(_records(tmp_path / "b")) == 1
+
+
+def test_records_of_other_code_are_refused_before_a_record_is_copied(tmp_path):
+    """A fresh clone whose code differs from the committed records': one line naming the commit
+    that ran them and the three ways on, and nothing copied into the run dir."""
+    first = tmp_path / "first"
+    assert _run("runner.episodes=1", f"hydra.run.dir={first}").returncode == 0
+    [rec] = _records(first)
+    published = tmp_path / "episodes_random.jsonl.gz"
+    with gzip.open(published, "wt") as f:
+        f.write(json.dumps({**rec, "code_hash": "0123456789abcdef",
+                            "code_version": "0.1.0+91a51bedd5b6"}) + "\n")
+    run_dir = tmp_path / "seeded"
+    res = _run("runner.episodes=1", f"runner.seed_records={published}", f"hydra.run.dir={run_dir}")
+    lines = [ln for ln in res.stderr.splitlines() if ln.startswith("error:")]
+    assert res.returncode == 2 and len(lines) == 1, res.stderr[-2000:]
+    assert "run by commit 91a51bedd5b6" in lines[0]
+    assert "git worktree add ../polo-91a51bedd5b6 91a51bedd5b6" in lines[0]
+    assert "runner.seed_records=null" in lines[0] and "runner.accept_code_change=true" in lines[0]
+    assert not (run_dir / "episodes.jsonl").exists()
+    res = _run("runner.episodes=1", f"runner.seed_records={published}", f"hydra.run.dir={run_dir}",
+               "runner.accept_code_change=true")
+    assert res.returncode == 0 and _records(run_dir)[0]["code_hash"] == "0123456789abcdef"
