@@ -55,9 +55,15 @@ def sweep_name(task_overrides) -> str:
     return fixed if fixed else sweep_name_of(task_overrides)
 
 
+# overrides that change how much or how a sweep runs, not what its run dirs hold: the same -m
+# command with more episodes (or another job count) resumes the same sweep dir
+SWEEP_NAME_EXCLUDE = ("hydra.launcher.n_jobs", "runner.episodes", "runner.progress")
+
+
 def sweep_name_of(task_overrides) -> str:
     parts = sorted(str(o) for o in (task_overrides or []))
-    return dirname(",".join(p for p in parts if not p.startswith("hydra.launcher.n_jobs=")))
+    return dirname(",".join(p for p in parts
+                            if p.partition("=")[0].lstrip("+~") not in SWEEP_NAME_EXCLUDE))
 
 
 def register_resolvers() -> None:

@@ -49,7 +49,7 @@ def test_long_run_dir_names_stay_distinct():
     assert dirname("agent=fbe") == "agent=fbe" and dirname("") == "default"
     # the sweep dir is named after the -m command, whatever the order of its overrides
     assert sweep_name_of(["b=1,2", "a=x"]) == sweep_name_of(["a=x", "b=1,2"]) == "a=x,b=1,2"
-    assert sweep_name_of(["a=1", "hydra.launcher.n_jobs=2"]) == "a=1"
+    assert sweep_name_of(["a=1", "hydra.launcher.n_jobs=2", "runner.episodes=5"]) == "a=1"
 
 
 # -- 2. table rows keyed on the whole config -----------------------------------------------------

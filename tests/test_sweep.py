@@ -130,8 +130,7 @@ def test_default_sweep_dir_gets_table_and_is_resumable(tmp_path):
     r = run(*args, cwd=tmp_path)
     assert r.returncode == 0, r.stderr[-3000:]
     [sweep] = list((tmp_path / "multirun").iterdir())
-    assert sweep.name == ("agent=fbe,random,runner.episodes=1,runner.max_steps=20,"
-                          "runner.progress=false")
+    assert sweep.name == "agent=fbe,random,runner.max_steps=20"  # not how many, nor progress
     names = sorted(d.name for d in sweep.iterdir() if d.is_dir() and d.name != ".jobs")
     assert names == ["agent=fbe,runner.max_steps=20", "agent=random,runner.max_steps=20"]
     assert_table_files(sweep)
@@ -141,6 +140,13 @@ def test_default_sweep_dir_gets_table_and_is_resumable(tmp_path):
     assert r.returncode == 0, r.stderr[-3000:]
     assert len(list((tmp_path / "multirun").iterdir())) == 1
     assert {n: (sweep / n / "episodes.jsonl").read_bytes() for n in names} == first
+    # more episodes: the same sweep dir, extended (the first episodes are not run again)
+    r = run(*args[:2], "runner.episodes=2", *args[3:], cwd=tmp_path)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert len(list((tmp_path / "multirun").iterdir())) == 1
+    for n in names:
+        assert (sweep / n / "episodes.jsonl").read_bytes().startswith(first[n])
+        assert len((sweep / n / "episodes.jsonl").read_text().splitlines()) == 2
 
 
 def test_a_sweep_sharing_its_dir_is_judged_on_its_own_jobs(tmp_path):
