@@ -20,5 +20,6 @@ def test_the_readme_closing_line_is_the_main_jobs(tmp_path):
                         "runner.progress=false"], cwd=ROOT, capture_output=True, text=True,
                        timeout=900, env={**os.environ, "MUJOCO_GL": "egl"})
     assert r.returncode == 0, r.stderr[-2000:]
+    assert "OpenGL" not in r.stdout + r.stderr  # no INFO line of PyOpenGL's in a plain run
     last = r.stdout.strip().splitlines()[-1]
     assert last.split("; results in ")[0] == m.group(1), (last, m.group(0))

@@ -23,9 +23,12 @@ the unknown value so that a GL camera (``sim.backend=egl``) can name it.
 
 from __future__ import annotations
 
+import logging
 import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+# PyOpenGL announces at INFO, in every run, that its optional accelerator module is missing
+logging.getLogger("OpenGL.acceleratesupport").setLevel(logging.WARNING)
 VALID_MUJOCO_GL = ("egl", "osmesa", "glx", "glfw", "enable", "enabled", "on", "true", "1", "",
                    "disable", "disabled", "off", "false", "0")
 BAD_MUJOCO_GL = (os.environ["MUJOCO_GL"]
