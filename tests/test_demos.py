@@ -177,9 +177,9 @@ def test_dagger_driver_labels_the_learners_states_with_the_experts_actions(first
     executed action is the expert's, so the files equal the plain demonstrations; with 0 the
     learner's path is recorded (the state's previous action is the executed one) while the
     labels are FBE's."""
-    from polo.agents.rl_agent import DEFAULT_POLICY
     from polo.rl.demos import read_demo
     from polo.rl.obs import N_ACTIONS
+    from polo.rl.policy import DEFAULT_POLICY
 
     runner, out, _ = first_run
     ep = runner.sim.episodes("train", 1)[0]

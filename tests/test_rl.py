@@ -119,6 +119,26 @@ def test_registered_id_builds_from_factories(components):
     e.close()
 
 
+def test_the_registered_id_needs_no_argument_and_observes_as_the_shipped_policy():
+    """``import polo`` is enough; defaults are the project's sim, detector and train_rl pool, and
+    the observation is the shipped policy's, so the policy file predicts on it as it is."""
+    import subprocess
+
+    code = (
+        "import gymnasium as gym, polo\n"
+        "from sb3_contrib import RecurrentPPO\n"
+        "from polo.rl.policy import DEFAULT_POLICY\n"
+        "env = gym.make('polo/ObjectNav-v0', episodes=2)\n"
+        "obs, _ = env.reset(seed=0)\n"
+        "model = RecurrentPPO.load(DEFAULT_POLICY)\n"
+        "assert env.observation_space == model.observation_space\n"
+        "action, _ = model.predict(obs, deterministic=True)\n"
+        "print('ok', env.step(int(action))[1])\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
+                       timeout=300, env={**os.environ, "MUJOCO_GL": "egl"})
+    assert r.returncode == 0 and r.stdout.startswith("ok"), r.stderr[-2000:]
+
+
 def test_factories_pickle_and_build_the_configured_components(components):
     """What a subprocess worker receives: plain-data factories of the configured classes."""
     import pickle
@@ -313,7 +333,7 @@ def _run_py(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
 
 
 def test_agent_rl_runs_an_episode_through_run_py(tmp_path):
-    from polo.agents.rl_agent import DEFAULT_POLICY
+    from polo.rl.policy import DEFAULT_POLICY
 
     if not Path(DEFAULT_POLICY).is_file():
         pytest.fail(f"the packaged policy {DEFAULT_POLICY} is missing")

@@ -89,7 +89,7 @@ def test_package_versions_render_backend_and_legacy_records_count(tmp_path, monk
 
 
 def test_the_rl_agent_names_the_digest_of_the_policy_it_loaded():
-    from polo.agents.rl_agent import DEFAULT_POLICY
+    from polo.rl.policy import DEFAULT_POLICY
 
     agent = make("agent", ["agent=rl"])
     assert agent.loaded_files == {

@@ -8,13 +8,9 @@ every episode. No maps, no ground truth.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
 from polo.types import Action, AgentInfo, CameraSpec, Percept, Pose, Task
-
-DEFAULT_POLICY = str(Path(__file__).resolve().parent.parent / "assets" / "rl" / "policy.zip")
 
 
 class RLAgent:
@@ -50,7 +46,7 @@ class RLAgent:
         import torch
 
         from polo.errors import check_choice, check_range
-        from polo.rl.policy import PolicyActor, load_policy_file
+        from polo.rl.policy import DEFAULT_POLICY, PolicyActor, load_policy_file
 
         check_choice("agent.device", str(device).split(":")[0], ("cpu", "cuda", "mps"))
         if num_threads is not None:

@@ -25,6 +25,7 @@ from polo.provenance import file_digest
 from polo.rl.obs import ObsSpec, observation_space
 
 TRAIN_COMMAND = "python run.py runner=train_rl"
+DEFAULT_POLICY = str(Path(__file__).resolve().parent.parent / "assets" / "rl" / "policy.zip")
 SPEC_ATTRIBUTE = "polo_obs_spec"  # model attribute saved in the SB3 zip with the obs spec
 STOP_ATTRIBUTE = "polo_stop_threshold"  # ... with the policy's STOP rule (choose_action)
 
