@@ -9,7 +9,7 @@ import math
 import time
 import zlib
 
-from polo.metrics.episode import is_success, per_distance, spl
+from polo.metrics.episode import distance_to_goal, is_success, per_distance, soft_spl, spl
 from polo.metrics.search import search_metrics, stop_reason
 from polo.types import Action, Agent, Detector, EpisodeSpec, Mapper, Percept, Recorder, Task
 
@@ -111,6 +111,7 @@ def run_episode(
         coverage.update(obs)
 
     success = is_success(truth, obs.pose, called_stop)
+    to_goal = distance_to_goal(truth, obs.pose)
     t_end = time.perf_counter()
     wall, loop = t_end - t0, t_end - t_loop
     result = {
@@ -121,6 +122,8 @@ def run_episode(
         "receptacle_category": episode.receptacle_category,
         "success": float(success),
         "spl": spl(success, episode.shortest_path, path_length),
+        "softspl": soft_spl(to_goal, episode.shortest_path, path_length),
+        "distance_to_goal": to_goal if math.isfinite(to_goal) else None,
         "e_d": per_distance(coverage.explored_area, path_length),
         "cp_d": per_distance(coverage.checked_area, path_length),
         "path_length": path_length,

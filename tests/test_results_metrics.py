@@ -77,3 +77,23 @@ def test_check_range_names_the_key():
         check_range("sim.forward_step", -0.25, 0, lo_open=True)
     with pytest.raises(ConfigError, match="expected a number"):
         check_range("x", "abc", 0)
+
+
+def test_softspl_and_distance_to_goal_follow_habitat():
+    from types import SimpleNamespace
+
+    from polo.metrics.episode import distance_to_goal, soft_spl
+
+    # SoftSPL: progress (1 - d_T / d_0, at least 0) times d_0 / max(d_0, path length)
+    assert soft_spl(0.0, 4.0, 8.0) == pytest.approx(0.5)  # at the goal: SPL's value
+    assert soft_spl(1.0, 4.0, 4.0) == pytest.approx(0.75)  # three quarters of the way, straight
+    assert soft_spl(6.0, 4.0, 10.0) == 0.0  # ended farther than it started
+    assert soft_spl(math.inf, 4.0, 10.0) == 0.0 and soft_spl(3.0, 0.0, 5.0) == 1.0
+    # distance_to_goal: the geodesic field at the final cell; off the field, the nearest finite
+    # value within 0.3 m plus that offset
+    geo = np.full((10, 10), np.inf)
+    geo[:, :5] = np.arange(5)[None, ::-1] * 0.1  # 0.4 m at column 0 ... 0.0 m at column 4
+    truth = SimpleNamespace(grid=GridSpec2D(0.0, 0.0, 0.1, 10, 10), geodesic=geo)
+    assert distance_to_goal(truth, Pose(0.05, 0.05, 0.0)) == pytest.approx(0.4)
+    assert distance_to_goal(truth, Pose(0.65, 0.05, 0.0)) == pytest.approx(0.2)  # 2 cells off
+    assert distance_to_goal(truth, Pose(0.95, 0.05, 0.0)) == math.inf  # nothing within 0.3 m

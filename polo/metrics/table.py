@@ -48,6 +48,11 @@ COLUMNS = (
     ("e_d", "E/D", 1.0, 2),
     ("cp_d", "CP/D", 1.0, 3),
 )
+# Habitat's other ObjectNav measures, per-episode means (records older than them show n/a)
+HABITAT_COLUMNS = (
+    ("softspl", "SoftSPL", 1.0, 3),
+    ("distance_to_goal", "Distance to goal (m)", 1.0, 2),
+)
 GT_DETECTOR = "gt"
 # E/D and CP/D as the authors' code computes them: total area over total path length
 RATIOS = {"e_d": "explored_area", "cp_d": "checked_area"}
@@ -608,14 +613,18 @@ def _authors_section(rows: list[Row], paper: dict | None) -> list[str]:
 def _means_section(rows: list[Row], paper: dict | None) -> list[str]:
     """Per-episode means with Student-t intervals."""
     head = ["Agent", "β", "Detector", "Split", "Episodes", "Success (%)", "SPL",
-            "E/D (per-episode mean)", "CP/D (per-episode mean)"]
+            "E/D (per-episode mean)", "CP/D (per-episode mean)",
+            *(title for _, title, _, _ in HABITAT_COLUMNS)]
     body = [[_agent_name(paper, r) + ("" if r.status == "ok" else f" ({r.status})"),
              _fmt_beta(r.beta), r.detector, r.split, str(len(r.episodes))]
-            + [_fmt(*r.metric(k, s), d) for k, _, s, d in COLUMNS] for r in rows]
+            + [_fmt(*r.metric(k, s), d) for k, _, s, d in (*COLUMNS, *HABITAT_COLUMNS)]
+            for r in rows]
     return ["", "## Per-episode means", "",
             "Mean ± 95% confidence interval (Student t) over episodes. Success and SPL are the "
             "numbers above with another interval; E/D and CP/D here average each episode's own "
-            "ratio, which a short episode can inflate, so they are not the paper's measure.", "",
+            "ratio, which a short episode can inflate, so they are not the paper's measure. "
+            "SoftSPL and the final distance to the goal (geodesic, to the success region) are "
+            "Habitat's measures (n/a: records made before they were recorded).", "",
             *_table(head, body)]
 
 
@@ -694,7 +703,7 @@ def to_markdown(table: Table, paper: dict | None = None, order: list[str] | None
 
 def to_csv(table: Table, paper: dict | None = None, order: list[str] | None = None) -> str:
     fields = ["agent", "name", "beta", "detector", "split", "episodes", "status", "variant"]
-    for k, _, _, _ in COLUMNS:
+    for k, _, _, _ in (*COLUMNS, *HABITAT_COLUMNS):
         fields += [f"{k}_mean", f"{k}_ci95"]
     # the authors' aggregates (SPL over all episodes is spl_mean)
     fields += ["success_wilson_lo", "success_wilson_hi"] + [f"{k}_sum_ratio" for k in RATIOS]
@@ -719,6 +728,8 @@ def to_csv(table: Table, paper: dict | None = None, order: list[str] | None = No
             m, h = r.metric(k, s)
             rec[f"{k}_mean"], rec[f"{k}_ci95"] = num(m), num(h)
             rec[f"paper_{k}"] = f"{p[k]:g}" if k in p else "n/a"
+        for k, _, s, _ in HABITAT_COLUMNS:
+            rec[f"{k}_mean"], rec[f"{k}_ci95"] = (num(v) for v in r.metric(k, s))
         lo, hi = r.wilson()
         rec["success_wilson_lo"], rec["success_wilson_hi"] = num(100 * lo), num(100 * hi)
         for k in RATIOS:
