@@ -29,6 +29,7 @@ hydra:
     table:  # at the end of every multirun: table.md, table.csv, curves.png in the sweep dir
       _target_: runners.callbacks.TableCallback
   job:
+    name: run  # the log file is run.log, whichever entry point (run.py, python -m polo, polo)
     chdir: false
     config:
       override_dirname:

@@ -27,6 +27,18 @@ JOBS_DIR = ".jobs"
 STATES = ("started", "ok", "failed")
 
 
+# what the last multirun of this process left behind (the table callback fills it), read by the
+# command line for its exit status
+SWEEP_STATUS: dict = {}
+
+
+def sweep_exit_code() -> int:
+    """1 when the last multirun of this process had failed or incomplete jobs or its table
+    could not be written, else 0."""
+    bad = ("failed", "incomplete", "table_failed")
+    return 1 if any(SWEEP_STATUS.get(k) for k in bad) else 0
+
+
 def new_sweep_id() -> str:
     """An id no other multirun of this machine has: ``<pid>-<nanoseconds>``."""
     return f"{os.getpid()}-{time.time_ns()}"

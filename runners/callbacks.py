@@ -25,20 +25,11 @@ from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
 from polo.errors import ConfigError
+from polo.sweep_jobs import SWEEP_STATUS
 
 log = logging.getLogger(__name__)
 
 _REPO_CONF = Path(__file__).resolve().parent.parent / "conf"
-
-# what the last multirun left behind, read by run.py for its exit status
-SWEEP_STATUS: dict = {}
-
-
-def sweep_exit_code() -> int:
-    """1 when the last multirun of this process had failed or incomplete jobs or its table
-    could not be written, else 0."""
-    bad = ("failed", "incomplete", "table_failed")
-    return 1 if any(SWEEP_STATUS.get(k) for k in bad) else 0
 
 
 def _conf_dirs(config: DictConfig) -> list[Path]:

@@ -227,7 +227,7 @@ def test_callback_follows_the_sweeps_accept_code_change(tmp_path, caplog):
         return OmegaConf.create({"hydra": {"sweep": {"dir": str(s)}},
                                  "runner": {"accept_code_change": accept}})
 
-    from runners.callbacks import sweep_exit_code
+    from polo.sweep_jobs import sweep_exit_code
 
     with caplog.at_level("ERROR"):
         TableCallback(paper=None, plot=False).on_multirun_end(cfg(False))
