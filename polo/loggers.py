@@ -2,7 +2,9 @@
 
 Offline mode needs no account and no network: the run is written under
 ``<output_dir>/wandb/offline-run-*/`` (inside the Hydra run dir, next to ``episodes.jsonl``) and
-can be uploaded later with ``wandb sync <that folder>``. ``mode=disabled`` keeps the calls but
+can be uploaded later with ``wandb sync <that folder>``. A run dir is one wandb run: its id is a
+digest of the run dir's path (:func:`run_id`), so a resumption logs into the same run (a new
+``offline-run-*`` folder with the same id, which ``wandb sync`` merges). ``mode=disabled`` keeps the calls but
 writes nothing; ``logger=none`` removes the logger altogether.
 
 ``WandbLogger`` implements :class:`polo.types.Logger` for the eval runner; ``lightning_logger``
@@ -33,6 +35,26 @@ def _settings(silent: bool, system_stats: bool):
         disable_git=True,  # the code version is recorded with the results already
         save_code=False,
     )
+
+
+def run_id(output_dir: str) -> str:
+    """The wandb run id of a run dir (a digest of its real path): resuming the run dir logs into
+    the same wandb run (``resume="allow"``) instead of starting a new one."""
+    import os
+
+    from polo.provenance import digest
+
+    return digest(os.path.realpath(str(output_dir)), 16)
+
+
+def logged_config(config: dict) -> dict:
+    """``config`` without the runner's copies of the top-level component nodes (``runner.sim``
+    is ``sim`` again once resolved), so wandb shows each setting once."""
+    runner = config.get("runner")
+    if not isinstance(runner, dict):
+        return config
+    kept = {k: v for k, v in runner.items() if not (k in config and config[k] == v)}
+    return {**config, "runner": kept}
 
 
 def _check(project: str, mode: str) -> None:
@@ -91,9 +113,11 @@ class WandbLogger:
             group=group,
             job_type=self.job_type,
             tags=self.tags,
-            config=config,
+            config=logged_config(config),
             dir=output_dir,
             mode=self.mode,
+            id=run_id(output_dir),  # one wandb run per run dir, across resumes
+            resume="allow",
             reinit="create_new",  # several runs in one process (multirun, tests) stay apart
             settings=_settings(self.silent, self.system_stats),
         )
@@ -168,5 +192,5 @@ def lightning_logger(
         tags=tags,
         reinit="create_new",
         settings=_settings(silent, system_stats),
-        **kwargs,
+        **{"id": run_id(output_dir), "resume": "allow", **kwargs},  # one run per run dir
     )

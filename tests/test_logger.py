@@ -135,3 +135,26 @@ def test_lightning_logger_is_offline_inside_the_output_dir(tmp_path):
     assert run_dir.parent == tmp_path / "wandb" and run_dir.name.startswith("offline-run-")
     keys = {k for h in _read_run(run_dir)["history"] for k in h}
     assert "train/loss" in keys
+
+
+def test_a_resumed_run_dir_logs_into_the_same_run_and_the_config_holds_each_node_once(tmp_path):
+    from polo.loggers import logged_config, run_id
+
+    cfg = {"sim": {"seed": 7}, "agent": {"beta": 3},
+           "runner": {"sim": {"seed": 7}, "episodes": 10, "agent": {"beta": 3}}}
+    ids = []
+    for step in (1, 2):  # the run, then its resumption (another process, the same run dir)
+        lg = wandb(project="polo-test")
+        lg.start(name="job", config=cfg, output_dir=str(tmp_path), group="oracle")
+        ids.append(lg.run.id)
+        lg.log({"episode/success": 1.0}, step=step)
+        lg.finish(0)
+    assert ids[0] == ids[1] == run_id(str(tmp_path))
+    names = [d.name for d in (tmp_path / "wandb").glob("offline-run-*")]
+    assert len(names) == 2 and all(ids[0] in n for n in names), (names, ids)  # one run id
+    assert logged_config(cfg)["runner"] == {"episodes": 10}
+    assert _read_run(next((tmp_path / "wandb").glob("offline-run-*")))["config"]["runner"] == {
+        "episodes": 10}
+    other = tmp_path / "other"
+    other.mkdir()
+    assert run_id(str(other)) != ids[0]
