@@ -4,8 +4,8 @@ Offline mode needs no account and no network: the run is written under
 ``<output_dir>/wandb/offline-run-*/`` (inside the Hydra run dir, next to ``episodes.jsonl``) and
 can be uploaded later with ``wandb sync <that folder>``. A run dir is one wandb run: its id is a
 digest of the run dir's path (:func:`run_id`), so a resumption logs into the same run (a new
-``offline-run-*`` folder with the same id, which ``wandb sync`` merges). ``mode=disabled`` keeps the calls but
-writes nothing; ``logger=none`` removes the logger altogether.
+``offline-run-*`` folder with the same id, which ``wandb sync`` merges). ``mode=disabled`` keeps
+the calls but writes nothing; ``logger=none`` removes the logger altogether.
 
 ``WandbLogger`` implements :class:`polo.types.Logger` for the eval runner; ``lightning_logger``
 gives Lightning's own ``WandbLogger`` with the same settings for the training runners.

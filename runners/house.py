@@ -19,6 +19,7 @@ from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import FancyArrow, Patch, Rectangle  # noqa: E402
 
 from polo.errors import PoloError  # noqa: E402
+from polo.provenance import display_path  # noqa: E402
 from polo.types import EpisodeSpec, EpisodeTruth, House, Kind  # noqa: E402
 
 ROOM_COLORS = {
@@ -295,4 +296,7 @@ class HouseRunner:
         }
         if note:
             out["note"] = note
+        rooms = len(house.rooms)
+        print(f"house {self.seed}: {rooms} rooms; picture {display_path(png)}, MJCF "
+              f"{display_path(xml)}" + (f" ({note})" if note else ""), flush=True)
         return out

@@ -64,6 +64,8 @@ def test_same_seed_same_metrics_and_resume(tmp_path):
 def test_house_runner_writes_png_and_mjcf(tmp_path):
     r = run("runner=house", "sim.seed=7", f"hydra.run.dir={tmp_path}")
     assert r.returncode == 0, r.stderr[-2000:]
+    last = r.stdout.strip().splitlines()[-1]  # the closing line names both files
+    assert last.startswith("house 7: ") and "house_7.png" in last and "house_7.xml" in last
     png = tmp_path / "house_7.png"
     xml = tmp_path / "house_7.xml"
     assert png.stat().st_size > 20_000
