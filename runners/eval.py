@@ -101,11 +101,14 @@ def other_code_line(where: str, done: list[dict], mine: str, *, seeded: bool) ->
     """Why a run dir holding episodes of other code is refused, and the three ways on: run the
     commit that wrote them (a git worktree), start afresh, or mix them."""
     other = sorted({str(r.get("code_hash")) for r in done if r.get("code_hash") != mine})
-    commits = sorted({str(r.get("code_version", "")).partition("+")[2].removesuffix("-dirty")
-                      for r in done if r.get("code_hash") != mine} - {""})
-    by = f", run by commit {', '.join(commits)}" if commits else ""
+    versions = {str(r.get("code_version", "")).partition("+")[2] for r in done
+                if r.get("code_hash") != mine} - {""}
+    commits = sorted({v.removesuffix("-dirty") for v in versions})
+    dirty = any(v.endswith("-dirty") for v in versions)
+    by = (f", run by commit {', '.join(commits)}{' with uncommitted changes' if dirty else ''}"
+          if commits else "")
     same = (f"extend them with that code (git worktree add ../polo-{commits[0]} {commits[0]}, "
-            "and run there), " if len(commits) == 1 else "")
+            "and run there), " if len(commits) == 1 and not dirty else "")
     fresh = ("start afresh with runner.seed_records=null" if seeded
              else "resume in a new hydra.run.dir")
     return (f"{where} holds episodes of other code (code_hash {', '.join(other)}{by}; this code "
@@ -317,6 +320,8 @@ class EvalRunner:
             results = [r for r in done if r["episode_id"] in wanted]
             hooks = (GoalSightingHook(),
                      *((TraceHook(self.output_dir / "traces"),) if self.trace else ()))
+            if self.recorder is not None:
+                self._record_finished(todo_all, done)
             for ep in bar:
                 t0 = time.time()
                 res = run_episode(
@@ -345,7 +350,8 @@ class EvalRunner:
             episodes = f"{n} episode{'s' * (n != 1)}"
             print(f"{self.labels.get('agent', 'eval')}: {episodes} ({self.split}), "
                   f"success {100 * m['success']['mean']:.1f}%, SPL {m['spl']['mean']:.3f}; "
-                  f"results in {display_path(self.output_dir)}/summary.json", flush=True)
+                  f"results in {display_path(self.output_dir)}/summary.json"
+                  f"{self._also_written(results)}", flush=True)
             if self.logger is not None:
                 flat = {f"summary/{k}": v["mean"] for k, v in summary["metrics"].items()
                         if isinstance(v, dict)}
@@ -363,6 +369,45 @@ class EvalRunner:
         finally:
             if self.logger is not None:
                 self.logger.finish(exit_code)
+
+    def _record_finished(self, episodes, done: list[dict]) -> None:
+        """A recorder added to a run dir whose episodes are finished: re-run those that have no
+        recording, to record them. Their records stay as they are (an episode re-runs the same
+        on the same code and inputs; a re-run that differs is reported)."""
+        where = getattr(self.recorder, "recording_path", None)
+        by_id = {r["episode_id"]: r for r in done}
+        missing = [e for e in episodes if e.episode_id in by_id and where is not None
+                   and not where(e.episode_id).is_file()]
+        if not missing:
+            return
+        log.info("recorder: %d finished episode(s) have no recording; re-running them to record "
+                 "them (their records stay as they are)", len(missing))
+        for ep in tqdm(missing, desc="recording finished episodes", unit="ep",
+                       disable=not self.progress, dynamic_ncols=True):
+            res = run_episode(
+                sim=self.sim, detector=self.detector, mapper=self.mapper, agent=self.agent,
+                episode=ep, recorder=self.recorder, max_steps=self.max_steps,
+                checked_distance=self.checked_distance, seed=self.seed)
+            old = by_id[ep.episode_id]
+            differ = [k for k in ("success", "steps", "path_length")
+                      if abs(float(res[k]) - float(old.get(k, float("nan")))) > 1e-9]
+            if differ:
+                log.warning("%s re-ran differently from its record (%s): its recording shows "
+                            "the re-run", ep.episode_id, ", ".join(differ))
+
+    def _also_written(self, results: list[dict]) -> str:
+        """The closing line's tail: where this run's recordings and its wandb run are."""
+        out = []
+        where = getattr(self.recorder, "recording_path", None)
+        files = [where(r["episode_id"]) for r in results] if where is not None else []
+        files = [f for f in files if f.is_file()]
+        if files:
+            n, folders = len(files), sorted({display_path(f.parent) for f in files})
+            out.append(f"{n} recording{'s' * (n != 1)} in {', '.join(folders)}")
+        wandb_dir = getattr(self.logger, "run_dir", None)
+        if wandb_dir:
+            out.append(f"wandb run {display_path(wandb_dir)}")
+        return "".join(f"; {x}" for x in out)
 
     def _write_json(self, name: str, obj, sort_keys: bool = False) -> None:
         """Write ``obj`` as strict JSON (NaN -> null), atomically (tmp file + rename)."""

@@ -185,3 +185,21 @@ def test_real_sim_episode_is_recorded(tmp_path):
     tr = _column(ents[paths.ROBOT_BASE], "Transform3D:translation")
     assert [t for t, _ in tr] == list(range(res["steps"]))
     assert paths.MAP_VOXELS in ents and paths.HOUSE_WALLS in ents
+
+
+def test_a_recorder_added_to_a_finished_run_records_its_episodes(tmp_path, capsys):
+    """``recorder=rerun`` on a run dir whose episodes are done: they are re-run to be recorded,
+    their records stay byte for byte, and the closing line names the recordings."""
+    from polo.testing import eval_runner
+
+    fast = ["agent=fbe", "runner.episodes=2", "runner.max_steps=15", "runner.progress=false",
+            "runner.split=val"]
+    eval_runner(tmp_path, fast).run()
+    before = (tmp_path / "episodes.jsonl").read_bytes()
+    capsys.readouterr()
+    eval_runner(tmp_path, [*fast, "recorder=rerun"]).run()
+    assert (tmp_path / "episodes.jsonl").read_bytes() == before  # nothing duplicated
+    assert sorted(p.name for p in (tmp_path / "recordings").glob("*.rrd")) == [
+        "val_h20000_e000.rrd", "val_h20000_e001.rrd"]
+    assert capsys.readouterr().out.strip().endswith("2 recordings in "
+                                                     f"{tmp_path / 'recordings'}")
