@@ -189,6 +189,13 @@ def _check_values(resolved: Mapping) -> None:
     walk({k: v for k, v in resolved.items() if k != "hydra"}, "")
 
 
+def numba_cache_is_cold() -> bool:
+    """True when no compiled numba kernel of the package is cached yet (a fresh clone or a new
+    Python): the first run then compiles them, which takes about half a minute."""
+    package = Path(__file__).resolve().parent
+    return next(package.glob("*/__pycache__/*.nbi"), None) is None
+
+
 def run_from_config(cfg: DictConfig):
     """Instantiate ``cfg.runner`` (which pulls in the components it names) and run it; return its
     result (or the ``objective`` key of it, :func:`objective_of`).
@@ -217,6 +224,9 @@ def run_from_config(cfg: DictConfig):
                                           f"({missing[0]}=...)")
         resolved = OmegaConf.to_container(cfg, resolve=True, throw_on_missing=False)
         _check_values(resolved)
+        if numba_cache_is_cold():
+            log.info("first run of this checkout: numba compiles its kernels (about 30 s, once; "
+                     "cached in polo/*/__pycache__)")
         runner = instantiate(cfg.runner, _convert_="partial")
         if hasattr(runner, "config"):
             runner.config = resolved  # record the resolved config with the results
