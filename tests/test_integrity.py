@@ -94,6 +94,18 @@ def test_rows_are_keyed_on_the_whole_config_and_labelled_by_what_differs(tmp_pat
     assert "20.3" not in md
 
 
+def test_a_row_capped_below_the_step_limit_is_labelled_even_alone(tmp_path):
+    cfg = {**_cfg(), "sim": {"max_steps": 1250}}
+    _job(tmp_path / "a", "short", [_ep(0)], {**cfg, "runner": {**cfg["runner"], "max_steps": 100}})
+    _job(tmp_path / "b", "full", [_ep(0)], {**cfg, "runner": {**cfg["runner"], "max_steps": 1250}})
+    paper = {"rows": [{"agent": "polo_r", "beta": 5, "success": 20.3}]}
+    [short] = build_table(tmp_path / "a").rows
+    assert short.label == "runner.max_steps=100"
+    assert "20.3" not in to_markdown(build_table(tmp_path / "a"), paper)  # never a paper row
+    [full] = build_table(tmp_path / "b").rows
+    assert full.label == "" and "20.3" in to_markdown(build_table(tmp_path / "b"), paper)
+
+
 def test_paper_numbers_only_beside_test_rows(tmp_path):
     s = tmp_path / "sweep"
     _job(s, "val", [_ep(0, split="val")], {"runner": {"split": "val"}})

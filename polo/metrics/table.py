@@ -384,15 +384,22 @@ def _label_variants(rows: list[Row]) -> None:
     differ between them (``agent.lambda_=0.2, runner.max_steps=300``). A row that decided in
     another precision than fp32 always says so (``precision=bf16``), alone or not: fp32 is the
     protocol every CPU reproduces, so only fp32 rows stand for the paper's rows (records written
-    before the precision was recorded, ``unrecorded``, are labelled only beside other rows)."""
+    before the precision was recorded, ``unrecorded``, are labelled only beside other rows). So
+    does a row whose episodes were capped below the simulator's step limit (``runner.max_steps``),
+    which is then never paired or matched as a full-length row."""
     groups: dict[RowKey, list[Row]] = {}
     for r in rows:
         groups.setdefault(r.key, []).append(r)
     for group in groups.values():
         if len(group) < 2:
+            parts = []
             prec = group[0].config.get("precision", "fp32")
             if prec not in ("fp32", "unrecorded"):
-                group[0].label = f"precision={prec}"
+                parts.append(f"precision={prec}")
+            cap = _step_cap(group[0].config)
+            if cap:  # episodes cut short of the simulator's limit: never a paper row, unflagged
+                parts.append(cap)
+            group[0].label = ", ".join(parts)
             continue
         keys = sorted({k for r in group for k in r.config})
         differ = [k for k in keys if len({json.dumps(r.config.get(k), default=str)
@@ -402,6 +409,17 @@ def _label_variants(rows: list[Row]) -> None:
             if len(differ) > 4:
                 parts.append(f"+{len(differ) - 4} more")
             r.label = ", ".join(parts) if parts else f"config {r.variant or '?'}"
+
+
+def _step_cap(config: dict) -> str:
+    """``runner.max_steps=N`` when a row's run capped its episodes below the simulator's step
+    limit (``sim.max_steps``), else ""."""
+    cap, limit = config.get("runner.max_steps"), config.get("sim.max_steps")
+    try:
+        short = cap is not None and limit is not None and int(cap) < int(limit)
+    except (TypeError, ValueError):
+        short = False
+    return f"runner.max_steps={cap}" if short else ""
 
 
 def order_rows(rows: list[Row], order: list[str] | None) -> list[Row]:
