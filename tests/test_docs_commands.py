@@ -44,7 +44,7 @@ def documented_commands() -> list[tuple[str, str]]:
                     part = part.split("; done")[0].strip()
                     if RUN.search(part):
                         part = re.sub(r"\$\{?([A-Z_]+)\}?",
-                                      lambda m: env.get(m.group(1), m.group(0)), part)
+                                      lambda m, env=env: env.get(m.group(1), m.group(0)), part)
                         out.append((str(path.relative_to(ROOT)), part))
     return out
 
