@@ -203,3 +203,17 @@ def test_a_recorder_added_to_a_finished_run_records_its_episodes(tmp_path, capsy
         "val_h20000_e000.rrd", "val_h20000_e001.rrd"]
     assert capsys.readouterr().out.strip().endswith("2 recordings in "
                                                      f"{tmp_path / 'recordings'}")
+
+
+def test_recorder_png_draws_each_episode(tmp_path, capsys):
+    from polo.testing import eval_runner
+
+    fast = ["agent=polo_r", "runner.episodes=1", "runner.max_steps=40", "runner.progress=false",
+            "runner.split=val", "recorder=png"]
+    summary = eval_runner(tmp_path, fast).run()
+    pic = tmp_path / "pictures" / "val_h20000_e000.png"
+    assert summary["episodes"] == 1 and pic.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert pic.stat().st_size > 50_000  # the house, the path and the goals, not an empty frame
+    assert capsys.readouterr().out.strip().endswith(f"1 recording in {tmp_path / 'pictures'}")
+    with pytest.raises(Exception, match="recorder.episodes"):
+        make("recorder", ["recorder=png"], output_dir=str(tmp_path), episodes=0)

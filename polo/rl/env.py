@@ -17,7 +17,7 @@ process of a vectorised environment builds its own simulator; the training runne
 
     import gymnasium as gym
 
-    import polo  # registers polo/ObjectNav-v0 (gym.make("polo/ObjectNav-v0") alone: make_env)
+    import polo  # registers polo/ObjectNav-v0 (gym.make("polo/ObjectNav-v0") alone: polo.envs)
     from polo.perception.detector import DeticLikeDetector
     from polo.sim.mujoco_sim import MujocoHouseSim
 
@@ -255,31 +255,6 @@ def shipped_obs_spec() -> ObsSpec:
     from polo.rl.policy import DEFAULT_POLICY, SPEC_ATTRIBUTE, zip_data
 
     return ObsSpec.from_dict(dict(zip_data(DEFAULT_POLICY)[SPEC_ATTRIBUTE]))
-
-
-def make_env(**kwargs: Any) -> ObjectNavEnv:
-    """``gym.make("polo/ObjectNav-v0", **kwargs)``: :class:`ObjectNavEnv` with every argument
-    optional. Without ``sim`` / ``make_sim`` (``detector`` / ``make_detector``) it builds the
-    project's default ones (``conf/``: ``sim``, ``detector``); the episode pool and reward fields
-    it is not given are ``runner=train_rl``'s; and without ``obs_spec`` it observes as the shipped
-    policy does, so ``RecurrentPPO.load("polo/assets/rl/policy.zip").predict`` takes its
-    observations."""
-    from dataclasses import fields
-
-    from hydra.utils import instantiate
-    from omegaconf import OmegaConf
-
-    from polo.config import compose
-
-    cfg = compose(["runner=train_rl"])
-    if "sim" not in kwargs and "make_sim" not in kwargs:
-        kwargs["sim"] = instantiate(cfg.sim, _convert_="partial")
-    if "detector" not in kwargs and "make_detector" not in kwargs:
-        kwargs["detector"] = instantiate(cfg.detector, _convert_="partial")
-    for f in fields(EnvParams):
-        kwargs.setdefault(f.name, OmegaConf.select(cfg.runner, f.name))
-    kwargs.setdefault("obs_spec", shipped_obs_spec())
-    return ObjectNavEnv(**kwargs)
 
 
 def register() -> None:
