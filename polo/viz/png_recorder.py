@@ -14,6 +14,7 @@ import numpy as np
 
 from polo.errors import PoloError, check_int
 from polo.types import Action, AgentInfo, EpisodeSpec, EpisodeTruth, House, Percept
+from polo.viz import episode_file
 
 
 class PngRecorder:
@@ -38,8 +39,7 @@ class PngRecorder:
         return self.output_dir / "pictures"
 
     def recording_path(self, episode_id: str) -> Path:
-        safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in episode_id)
-        return self.recordings_dir / f"{safe}.png"
+        return episode_file(self.recordings_dir, episode_id, ".png")
 
     def start_episode(self, episode: EpisodeSpec, house: House, truth: EpisodeTruth) -> None:
         self._xy, self._goals = [], []

@@ -39,7 +39,7 @@ from polo.types import (
     Kind,
     Percept,
 )
-from polo.viz import paths
+from polo.viz import episode_file, paths
 
 log = logging.getLogger(__name__)
 
@@ -235,8 +235,7 @@ class RerunRecorder:
         return self.output_dir / "recordings"
 
     def recording_path(self, episode_id: str) -> Path:
-        safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in episode_id)
-        return self.recordings_dir / f"{safe}.rrd"
+        return episode_file(self.recordings_dir, episode_id, ".rrd")
 
     def _reset_episode_state(self) -> None:
         self.errors = {}
