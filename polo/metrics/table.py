@@ -772,19 +772,25 @@ def plot_curves(table: Table, path: str | Path, paper: dict | None = None,
 
     rows = [r for r in order_rows(table.rows, order) if r.episodes]
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.8), constrained_layout=True)
-    # one colour per (agent, beta); ground-truth perception dashed in the same colour
-    pairs = list(dict.fromkeys((r.agent, r.beta) for r in rows))
-    cmap = plt.get_cmap("tab10" if len(pairs) <= 10 else "tab20")
+    # one colour per (agent, beta, variant), ground-truth perception dashed in the same colour;
+    # beyond ten the colours repeat with a marker each (tab20's light/dark pairs look alike)
+    pairs = list(dict.fromkeys((r.agent, r.beta, r.label) for r in rows))
+    cmap = plt.get_cmap("tab10")
+    markers = (None, "o", "s", "^", "D", "v")
     for r in rows:
-        color = cmap(pairs.index((r.agent, r.beta)) % cmap.N)
+        k = pairs.index((r.agent, r.beta, r.label))
+        color, marker = cmap(k % 10), markers[(k // 10) % len(markers)]
         label = f"{display_name(paper, r.agent)}"
         if r.beta is not None:
             label += f" β={_fmt_beta(r.beta)}"
         label += f" [{r.detector}]" + (f" {r.split}" if len({x.split for x in rows}) > 1 else "")
+        if r.label:  # a variant: what sets it apart
+            label += f" ({r.label[:40]})"
         style = "--" if r.detector == GT_DETECTOR else "-"
         for ax, key in zip(axes, ("explored_curve", "checked_curve"), strict=True):
             c = r.curve(key)
-            ax.plot(np.arange(len(c)), c, style, color=color, lw=1.5,
+            ax.plot(np.arange(len(c)), c, style, color=color, lw=1.5, marker=marker,
+                    markersize=4, markevery=max(1, len(c) // 10),
                     label=f"{label} (n={len(r.episodes)})")
     axes[0].set(title="Explored area", xlabel="step", ylabel="area (m²)")
     axes[1].set(title="Closely checked promising area", xlabel="step", ylabel="area (m²)")
