@@ -65,6 +65,26 @@ from polo.trace import TraceHook
 
 log = logging.getLogger(__name__)
 
+class StepProgressHook:
+    """Shows the running episode's step on the progress bar (every 25 steps), so a slow episode
+    (POLo exact: about a minute) visibly advances; it adds nothing to the record."""
+
+    EVERY = 25
+
+    def __init__(self, bar):
+        self.bar = bar
+
+    def start(self, episode, agent, mapper) -> None:
+        self._id = episode.episode_id
+
+    def step(self, step, percept, action, info) -> None:
+        if step % self.EVERY == 0:
+            self.bar.set_postfix_str(f"{self._id} step {step}", refresh=True)
+
+    def end(self, result: dict) -> dict:
+        return {}
+
+
 class RunDirLock:
     """Advisory exclusive lock on ``<run dir>/.lock`` (``fcntl.flock``; released when the
     process ends, however it ends). A second process on the same run dir gets a one-line error."""
@@ -319,7 +339,8 @@ class EvalRunner:
                        disable=not self.progress, dynamic_ncols=True)
             results = [r for r in done if r["episode_id"] in wanted]
             hooks = (GoalSightingHook(),
-                     *((TraceHook(self.output_dir / "traces"),) if self.trace else ()))
+                     *((TraceHook(self.output_dir / "traces"),) if self.trace else ()),
+                     *((StepProgressHook(bar),) if self.progress else ()))
             if self.recorder is not None:
                 self._record_finished(todo_all, done)
             for ep in bar:
