@@ -81,7 +81,8 @@ def test_a_new_scorer_runs_through_run_py_and_the_table(tmp_path):
               f"hydra.run.dir={tmp_path / 'table_run'}"], env)
     assert r.returncode == 0, r.stderr[-2000:]
     md = (sweep / "table.md").read_text()
-    row = next(line for line in md.splitlines() if line.startswith("| unknown_columns |"))
+    # (labelled with its step cap: 25-step episodes are no paper row)
+    row = next(line for line in md.splitlines() if line.startswith("| unknown_columns ["))
     cells = [c.strip() for c in row.strip("|").split("|")]
     assert cells[1] == "-", row  # no beta: the scorer ignores it
-    assert "| Random |" in md
+    assert "| Random [runner.max_steps=25] |" in md
