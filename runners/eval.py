@@ -333,6 +333,10 @@ class EvalRunner:
         if self.logger is not None:
             self.logger.start(name=self.output_dir.name, config=self.config,
                               output_dir=str(self.output_dir), group=self.labels.get("agent"))
+            if done_ids & wanted:
+                log.info("logger: %d episode(s) finished before this run; the logger gets them "
+                         "in the summary and the episodes table, per-episode steps only for the "
+                         "episodes run now", len(done_ids & wanted))
         exit_code = 0
         try:
             bar = tqdm(todo, desc=f"eval {self.labels.get('agent', '')}", unit="ep",
