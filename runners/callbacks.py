@@ -103,7 +103,7 @@ class TableCallback(Callback):
                               ", ".join(Path(p).name for p in SWEEP_STATUS[key]))
         if not self.enabled:
             return
-        from polo.metrics.table import write_table
+        from polo.metrics.report import write_table
 
         if not sweep_dir.is_dir() or next(sweep_dir.rglob("episodes.jsonl"), None) is None:
             log.info("table callback: no episode results under %s; no table", sweep_dir)

@@ -16,7 +16,8 @@ from pathlib import Path
 
 from polo.errors import ConfigError
 from polo.metrics.claims import parse_claims
-from polo.metrics.table import PAPER_KEYS, write_table
+from polo.metrics.report import write_table
+from polo.metrics.table import PAPER_KEYS
 
 log = logging.getLogger(__name__)
 

@@ -13,7 +13,8 @@ import pytest
 
 from polo.config import dirname, sweep_name_of
 from polo.errors import ConfigError, PoloError, check_int
-from polo.metrics.table import build_table, find_run_dirs, incomplete_runs, to_markdown
+from polo.metrics.report import to_markdown
+from polo.metrics.table import build_table, find_run_dirs, incomplete_runs
 from polo.provenance import config_hash, source_hash
 from polo.results import append_jsonl
 from polo.testing import compose_config, eval_runner, run_records

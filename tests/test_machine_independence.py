@@ -99,7 +99,8 @@ def test_records_and_summaries_carry_the_runtime(tmp_path):
 
 
 def test_rows_of_another_precision_never_merge(tmp_path):
-    from polo.metrics.table import build_table, to_markdown
+    from polo.metrics.report import to_markdown
+    from polo.metrics.table import build_table
     from polo.results import append_jsonl
 
     def rec(i, prec):

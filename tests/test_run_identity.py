@@ -12,7 +12,8 @@ import torch
 
 from polo import provenance
 from polo.errors import ConfigError
-from polo.metrics.table import build_table, to_csv, to_markdown
+from polo.metrics.report import to_csv, to_markdown
+from polo.metrics.table import build_table
 from polo.testing import eval_runner, make, run_records
 
 FAST = ["runner.max_steps=6", "runner.progress=false", "runner.split=val"]

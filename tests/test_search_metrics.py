@@ -79,7 +79,8 @@ def test_summary_counts_stalls_outcomes_and_success_by_distance():
 
 
 def test_records_summary_and_table_carry_the_search_metrics(tmp_path):
-    from polo.metrics.table import build_table, to_csv, to_markdown
+    from polo.metrics.report import to_csv, to_markdown
+    from polo.metrics.table import build_table
 
     run_dir = tmp_path / "sweep" / "+row=fbe"
     r = subprocess.run([sys.executable, "run.py", "agent=fbe", "runner.episodes=2",

@@ -18,7 +18,8 @@ from scipy import stats
 
 from polo.config import register_resolvers
 from polo.errors import ConfigError
-from polo.metrics.table import build_table, detector_gaps, to_csv, to_markdown
+from polo.metrics.report import to_csv, to_markdown
+from polo.metrics.table import build_table, detector_gaps
 from polo.results import append_jsonl
 from polo.testing import make
 

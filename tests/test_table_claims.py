@@ -11,7 +11,8 @@ from omegaconf import OmegaConf
 from polo.errors import ConfigError
 from polo.metrics.claims import check_claims, parse_claims, verdict
 from polo.metrics.paired import paired_difference
-from polo.metrics.table import build_table, paired_rows, to_markdown
+from polo.metrics.report import to_markdown
+from polo.metrics.table import build_table, paired_rows
 from polo.results import append_jsonl
 from polo.testing import make
 
