@@ -425,3 +425,15 @@ def test_a_record_that_cannot_be_counted_is_refused_by_resume_and_table(bad, tmp
     assert (run_dir / "episodes.jsonl").read_bytes() == before
     table = build_table(tmp_path)
     assert not table.rows and len(table.failed) == 1
+
+
+def test_a_swapped_scorer_is_labelled_even_alone(tmp_path):
+    """``agent=polo_r scorer@agent.scorer=polonet`` is not POLo-R: its row says which scorer."""
+    cfg = _cfg()
+    cfg["agent"]["scorer"] = {"_target_": "polo.learning.scorer.PoloNetScorer"}
+    _job(tmp_path / "a", "swapped", [_ep(0)], cfg)
+    [row] = build_table(tmp_path / "a").rows
+    assert row.label == "scorer=PoloNetScorer"
+    cfg["agent"]["scorer"] = {"_target_": "polo.scoring.PoloScorer"}  # its own: no label
+    _job(tmp_path / "b", "own", [_ep(0)], cfg)
+    assert build_table(tmp_path / "b").rows[0].label == ""

@@ -394,6 +394,9 @@ def _label_variants(rows: list[Row]) -> None:
             cap = _step_cap(group[0].config)
             if cap:  # episodes cut short of the simulator's limit: never a paper row, unflagged
                 parts.append(cap)
+            swapped = _swapped_scorer(group[0].config)
+            if swapped:  # scorer@agent.scorer=...: not the agent its name says
+                parts.append(swapped)
             group[0].label = ", ".join(parts)
             continue
         keys = sorted({k for r in group for k in r.config})
@@ -404,6 +407,43 @@ def _label_variants(rows: list[Row]) -> None:
             if len(differ) > 4:
                 parts.append(f"+{len(differ) - 4} more")
             r.label = ", ".join(parts) if parts else f"config {r.variant or '?'}"
+
+
+def _default_scorer_target(agent: str) -> str | None:
+    """The ``_target_`` of the scorer ``conf/agent/<agent>.yaml`` picks (following the scorer
+    YAMLs' own defaults), None for an agent without one or without a YAML here."""
+    import yaml
+
+    from polo.config import CONF_DIR
+
+    def load(path: Path) -> dict:
+        try:
+            return yaml.safe_load(path.read_text()) or {}
+        except (OSError, yaml.YAMLError):
+            return {}
+
+    entries = load(CONF_DIR / "agent" / f"{agent}.yaml").get("defaults") or []
+    option = next((e["/scorer@scorer"] for e in entries
+                   if isinstance(e, dict) and "/scorer@scorer" in e), None)
+    for _ in range(5):  # a scorer YAML may take its _target_ from another (polo_r -> polo)
+        if option is None:
+            return None
+        node = load(CONF_DIR / "scorer" / f"{option}.yaml")
+        if "_target_" in node:
+            return str(node["_target_"])
+        option = next((e for e in node.get("defaults") or [] if isinstance(e, str)
+                       and e != "_self_"), None)
+    return None
+
+
+def _swapped_scorer(config: dict) -> str:
+    """``scorer=<Class>`` when a row's agent ran another scorer than its own YAML's (a
+    ``scorer@agent.scorer=...`` swap), else ""."""
+    agent, target = config.get("agent.name"), config.get("agent.scorer._target_")
+    if not agent or not target:
+        return ""
+    default = _default_scorer_target(str(agent))
+    return f"scorer={str(target).rsplit('.', 1)[-1]}" if default and default != target else ""
 
 
 def _step_cap(config: dict) -> str:
