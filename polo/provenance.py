@@ -63,6 +63,7 @@ NEUTRAL_KEYS = {
     "agent.detection_target": None,
     "sim.success_cells": "navigable",
     "agent.scorer.elevation_deg": None,
+    "agent.scorer.floor_is_obstacle": True,
     "mapper.checked_for_good": None,
     "mapper.checked_rule": "floor",
     "agent.spent_gain": None,

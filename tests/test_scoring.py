@@ -186,6 +186,29 @@ def test_project_to_floor():
     assert flat.state.shape == (1, 1, 4)
     assert list(flat.state[0, 0]) == [U, O, F, F]
     np.testing.assert_allclose(flat.prob[0, 0], [0.02, 0.8, 0.02, 0.0])
+    # the floor's own layer (the depth camera hits the floor: the mapper marks it occupied) makes a
+    # column occupied only with floor_is_obstacle (the committed POLo-2D rows' behaviour)
+    s[0, 0, 3] = O
+    assert list(project_to_floor(make_grid(s, p)).state[0, 0]) == [U, O, F, O]
+    assert list(project_to_floor(make_grid(s, p), False).state[0, 0]) == [U, O, F, F]
+
+
+def test_polo_2d_floor_option_is_neutral_at_todays_value(tmp_path):
+    from omegaconf import OmegaConf
+
+    from polo.provenance import config_hash
+    from polo.testing import compose_config
+
+    def cfg(*extra):
+        return OmegaConf.to_container(compose_config(["agent=polo_2d", *extra], tmp_path),
+                                      resolve=True)
+
+    today = cfg()
+    assert today["agent"]["scorer"]["floor_is_obstacle"] is True
+    legacy = {**today, "agent": {**today["agent"], "scorer": {
+        k: v for k, v in today["agent"]["scorer"].items() if k != "floor_is_obstacle"}}}
+    assert config_hash(today) == config_hash(legacy)  # the committed rows keep their hash
+    assert config_hash(cfg("agent.scorer.floor_is_obstacle=false")) != config_hash(today)
 
 
 def test_rotation_by_90_degrees_rotates_the_score_map():

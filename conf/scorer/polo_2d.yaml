@@ -8,3 +8,4 @@ num_candidates: 150   # sampled uniformly like POLo-R (null = every candidate pa
 backend: numba        # numba | torch
 device: cpu           # torch device, only for backend=torch
 torch_chunk: 16       # candidates per torch batch
+floor_is_obstacle: ${protocol.polo2d_floor_is_obstacle}  # true: a seen floor blocks the 2D rays (the committed rows); false: only what stands on it

@@ -291,11 +291,15 @@ class PoloScorer:
         return sample_candidates(mask, self.num_candidates, rng)
 
 
-def project_to_floor(grid: ScoringGrid) -> ScoringGrid:
+def project_to_floor(grid: ScoringGrid, floor_is_obstacle: bool = True) -> ScoringGrid:
     """The 2D (one-layer) map of POLo-2D: a column is OCCUPIED if any voxel is, UNKNOWN if all
-    are, else FREE; its probability is the max over the column."""
+    are, else FREE; its probability is the max over the column. With ``floor_is_obstacle=False``
+    the bottom layer (the floor surface the depth camera hits, which the mapper marks occupied)
+    does not make a column occupied: only what stands on the floor does. With it (the behaviour of
+    the committed POLo-2D rows) every column whose floor was seen is occupied, so the 2D rays stop
+    at once inside the explored area (docs/search.md)."""
     st = grid.state
-    occ = (st == ScoringGrid.OCCUPIED).any(axis=0)
+    occ = (st[0 if floor_is_obstacle else 1:] == ScoringGrid.OCCUPIED).any(axis=0)
     unk = (st == ScoringGrid.UNKNOWN).all(axis=0)
     state2 = np.full(st.shape[1:], ScoringGrid.FREE, np.int8)
     state2[unk] = ScoringGrid.UNKNOWN
@@ -312,7 +316,8 @@ def project_to_floor(grid: ScoringGrid) -> ScoringGrid:
 class Polo2DScorer(PoloScorer):
     """POLo-2D: eq. 3 on the floor-plane projection (:func:`project_to_floor`) with a 2D
     panoramic cast (the horizontal rays of the same azimuths on a one-layer grid; distances are
-    horizontal). It cannot tell a table from a wall: both block every ray."""
+    horizontal). It cannot tell a table from a wall: both block every ray. ``floor_is_obstacle``:
+    whether the floor's own layer makes a column occupied (:func:`project_to_floor`)."""
 
     def __init__(
         self,
@@ -324,7 +329,9 @@ class Polo2DScorer(PoloScorer):
         backend: str,
         device: str,
         torch_chunk: int,
+        floor_is_obstacle: bool,
     ) -> None:
+        self.floor_is_obstacle = bool(floor_is_obstacle)
         super().__init__(
             delta=delta,
             range_m=range_m,
@@ -343,5 +350,5 @@ class Polo2DScorer(PoloScorer):
 
     def _prepare(self, grid: ScoringGrid) -> tuple[ScoringGrid, RaySet]:
         _check_grid(grid)
-        flat = project_to_floor(grid)
+        flat = project_to_floor(grid, self.floor_is_obstacle)
         return flat, self.rayset(flat)
