@@ -369,7 +369,7 @@ class TrainRLRunner:
             ``STOP_MASK_LOGIT`` while PPO runs), so PPO fine-tunes how the policy moves under
             the geodesic-progress reward while the STOP head keeps its cloned weights, which the
             saved policy and the evaluations use. Why: with ``learn``, wrong STOPs outnumber
-            right ones in the rollouts and PPO learns never to stop (version 1; version 4).
+            right ones in the rollouts and PPO learns never to stop (docs/results/rl/).
         stop_threshold: the policy's STOP rule, stored in the policy file and used by its
             evaluations and by ``agent=rl`` (:func:`polo.rl.policy.choose_action`): STOP when
             its probability reaches this value; None = STOP sampled like any action. PPO's

@@ -1,4 +1,4 @@
-"""Behaviour cloning + PPO of the recurrent RL baseline (issue 15): :mod:`polo.rl.bc` on synthetic
+"""Behaviour cloning + PPO of the recurrent RL baseline: :mod:`polo.rl.bc` on synthetic
 demonstrations, and ``runner=train_rl`` cloning ``runner=demos`` output, warming up the critic,
 fine-tuning with PPO and resuming."""
 

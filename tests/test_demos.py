@@ -1,4 +1,4 @@
-"""Expert demonstrations for the RL baseline (issue 15, item 1): ``runner=demos`` and
+"""Expert demonstrations for the RL baseline: ``runner=demos`` and
 :func:`polo.rl.demos.load_demos`."""
 
 from __future__ import annotations

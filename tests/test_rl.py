@@ -1,4 +1,4 @@
-"""RL baseline (issue 7): env contract, reward, training runner, checkpoints, ``agent=rl``."""
+"""RL baseline: env contract, reward, training runner, checkpoints, ``agent=rl``."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """``runner.seed_records``: a run dir starts from committed (compressed) records, so a published
-table resumes on a new machine instead of starting over (issue 18)."""
+table resumes on a new machine instead of starting over."""
 
 from __future__ import annotations
 
