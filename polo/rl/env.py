@@ -55,7 +55,7 @@ class EnvParams:
     Args:
         split: episode split to draw from (train; val/test are for evaluation).
         episodes: size of the episode pool (the first ``episodes`` of the split; None = all).
-        max_steps: truncation horizon (shorter than evaluation's 1250 for training).
+        max_steps: truncation horizon (``runner=train_rl`` sets evaluation's, ``sim.max_steps``).
         success_reward: bonus for STOP inside the success region.
         slack_reward: penalty per step.
         charge_remaining_slack: a failed STOP also pays the slack of the steps it skips
