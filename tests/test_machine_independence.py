@@ -206,6 +206,9 @@ def test_options_at_their_neutral_value_are_not_part_of_a_runs_identity(tmp_path
         *parents, leaf = key.split(".")
         for p in parents:
             node = node[p]
+        if leaf not in node:  # another agent's option (POLo-2D's scorer: tests/test_scoring.py)
+            assert key == "agent.scorer.floor_is_obstacle", key
+            continue
         before = node[leaf]
         node[leaf] = "on" if before in (None, False, "none") else None
         assert config_hash(cfg) != config_hash(older), key
