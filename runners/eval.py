@@ -349,11 +349,7 @@ class EvalRunner:
                 self._record_finished(todo_all, done)
             for ep in bar:
                 t0 = time.time()
-                res = run_episode(
-                    sim=self.sim, detector=self.detector, mapper=self.mapper, agent=self.agent,
-                    episode=ep, recorder=self.recorder, max_steps=self.max_steps,
-                    checked_distance=self.checked_distance, seed=self.seed, hooks=hooks,
-                )
+                res = self._episode(ep, hooks)
                 record = {**self.labels, "uses_beta": self.agent.uses_beta, **res,
                           "code_version": code_version(),
                           "code_hash": source_hash(), "config_hash": self._config_hash,
@@ -395,6 +391,13 @@ class EvalRunner:
             if self.logger is not None:
                 self.logger.finish(exit_code)
 
+    def _episode(self, episode, hooks: tuple = ()) -> dict:
+        """One episode of this run's components and settings (:func:`run_episode`)."""
+        return run_episode(
+            sim=self.sim, detector=self.detector, mapper=self.mapper, agent=self.agent,
+            episode=episode, recorder=self.recorder, max_steps=self.max_steps,
+            checked_distance=self.checked_distance, seed=self.seed, hooks=hooks)
+
     def _record_finished(self, episodes, done: list[dict]) -> None:
         """A recorder added to a run dir whose episodes are finished: re-run those that have no
         recording, to record them. Their records stay as they are (an episode re-runs the same
@@ -409,10 +412,7 @@ class EvalRunner:
                  "them (their records stay as they are)", len(missing))
         for ep in tqdm(missing, desc="recording finished episodes", unit="ep",
                        disable=not self.progress, dynamic_ncols=True):
-            res = run_episode(
-                sim=self.sim, detector=self.detector, mapper=self.mapper, agent=self.agent,
-                episode=ep, recorder=self.recorder, max_steps=self.max_steps,
-                checked_distance=self.checked_distance, seed=self.seed)
+            res = self._episode(ep)
             old = by_id[ep.episode_id]
             differ = [k for k in ("success", "steps", "path_length")
                       if abs(float(res[k]) - float(old.get(k, float("nan")))) > 1e-9]

@@ -41,6 +41,8 @@ def distance_to_goal(truth: EpisodeTruth, pose: Pose, reach: float = 0.3) -> flo
     ``reach`` metres plus that offset; inf if there is none."""
     grid, field = truth.grid, truth.geodesic
     iy, ix = (int(v) for v in grid.world_to_cell(pose.x, pose.y))
+    if 0 <= iy < field.shape[0] and 0 <= ix < field.shape[1] and np.isfinite(field[iy, ix]):
+        return float(field[iy, ix])
     r = max(1, int(math.ceil(reach / grid.resolution)))
     y0, y1 = max(iy - r, 0), min(iy + r + 1, field.shape[0])
     x0, x1 = max(ix - r, 0), min(ix + r + 1, field.shape[1])
@@ -50,8 +52,6 @@ def distance_to_goal(truth: EpisodeTruth, pose: Pose, reach: float = 0.3) -> flo
     yy, xx = np.mgrid[y0:y1, x0:x1]
     offset = np.hypot(yy - iy, xx - ix) * grid.resolution
     total = np.where(np.isfinite(window) & (offset <= reach + 1e-9), window + offset, np.inf)
-    if 0 <= iy < field.shape[0] and 0 <= ix < field.shape[1] and np.isfinite(field[iy, ix]):
-        return float(field[iy, ix])
     return float(total.min())
 
 

@@ -15,6 +15,7 @@ module returns data; :mod:`polo.metrics.report` renders it (with the claims of
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import re
@@ -409,6 +410,7 @@ def _label_variants(rows: list[Row]) -> None:
             r.label = ", ".join(parts) if parts else f"config {r.variant or '?'}"
 
 
+@functools.lru_cache(maxsize=64)
 def _default_scorer_target(agent: str) -> str | None:
     """The ``_target_`` of the scorer ``conf/agent/<agent>.yaml`` picks (following the scorer
     YAMLs' own defaults), None for an agent without one or without a YAML here."""
