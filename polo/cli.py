@@ -73,6 +73,7 @@ def help_text() -> str:
         lines.append(f"  {group}: {shown}")
     lines += ["", "The paper's table:  python run.py experiment=paper_table hydra/launcher=joblib",
               "A composed config:  python run.py --cfg job [overrides]",
+              "A recording as GIF: polo-export-rrd <run dir>/recordings/<episode>.rrd",
               "Hydra's own help:   python run.py --hydra-help", "Docs: README.md, docs/"]
     return "\n".join(lines)
 

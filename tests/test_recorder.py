@@ -12,7 +12,13 @@ import rerun.chunk as rrc
 from hydra.utils import instantiate
 
 from polo.testing import compose_config, config_node, make, make_sim
-from polo.testing.episode import synthetic_house, synthetic_spec, synthetic_steps, synthetic_truth
+from polo.testing.episode import (
+    record_synthetic,
+    synthetic_house,
+    synthetic_spec,
+    synthetic_steps,
+    synthetic_truth,
+)
 from polo.types import Action, Detection, Observation, Percept
 from polo.viz import paths
 from polo.viz.rerun_recorder import RerunRecorder
@@ -24,16 +30,8 @@ def rerun(**kw) -> RerunRecorder:
 
 
 def _record(tmp_path, n_steps=35, **kw):
-    house = synthetic_house()
-    truth, spec = synthetic_truth(house), synthetic_spec(house)
     rec = rerun(output_dir=str(tmp_path), strict=kw.pop("strict", True), **kw)
-    rec.start_episode(spec, house, truth)
-    steps = list(synthetic_steps(house, n_steps, n_voxels=2000, rgb=True))
-    for s in steps:
-        rec.log_step(*s)
-    result = {"episode_id": spec.episode_id, "success": 1.0, "spl": 0.4, "steps": n_steps,
-              "path_length": steps[-1][4]["path_length"], "explored_curve": [0.0, 1.0]}
-    return rec.end_episode(result), spec, steps, rec
+    return (*record_synthetic(rec, n_steps), rec)
 
 
 def _read(path):

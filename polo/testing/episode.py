@@ -191,3 +191,17 @@ def synthetic_steps(
             pose = Pose(pose.x, pose.y, pose.yaw + math.radians(30))
         elif action == Action.TURN_RIGHT:
             pose = Pose(pose.x, pose.y, pose.yaw - math.radians(30))
+
+
+def record_synthetic(recorder, n_steps: int = 35, n_voxels: int = 2000):
+    """Record one synthetic episode of ``n_steps`` with ``recorder`` (a
+    :class:`polo.types.Recorder`): returns (what ``end_episode`` returned, spec, steps)."""
+    house = synthetic_house()
+    truth, spec = synthetic_truth(house), synthetic_spec(house)
+    recorder.start_episode(spec, house, truth)
+    steps = list(synthetic_steps(house, n_steps, n_voxels=n_voxels, rgb=True))
+    for s in steps:
+        recorder.log_step(*s)
+    result = {"episode_id": spec.episode_id, "success": 1.0, "spl": 0.4, "steps": n_steps,
+              "path_length": steps[-1][4]["path_length"], "explored_curve": [0.0, 1.0]}
+    return recorder.end_episode(result), spec, steps
