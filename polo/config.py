@@ -34,7 +34,9 @@ def dirname(override_dirname: str) -> str:
     """Run-dir name from the command-line overrides ('default' when there are none). A name
     longer than 200 characters keeps its first 183 and ends in a hash of the whole, so two
     configs that differ only past the cut still get different directories."""
-    name = (override_dirname or "default").replace("/", "_")
+    items = _ITEM.split(override_dirname) if override_dirname else []
+    name = ",".join(i for i in items if _names_the_dir(i)) or "default"
+    name = name.replace("/", "_")
     if len(name) > MAX_DIRNAME:
         digest = hashlib.sha256(name.encode()).hexdigest()[:16]
         name = f"{name[:MAX_DIRNAME - 17]}-{digest}"
@@ -58,6 +60,16 @@ def sweep_name(task_overrides) -> str:
 # overrides that change how much or how a sweep runs, not what its run dirs hold: the same -m
 # command with more episodes (or another job count) resumes the same sweep dir
 SWEEP_NAME_EXCLUDE = ("hydra.launcher.n_jobs", "runner.episodes", "runner.progress")
+# what is recorded or logged changes no result: neither the option nor its keys name a dir
+# (conf/config.yaml leaves `recorder` and `logger` out; their keys are left out here)
+OBSERVER_GROUPS = ("recorder", "logger")
+# one item of an override_dirname: items are joined by "," and a value may hold commas
+_ITEM = re.compile(r",(?=[+~]?[A-Za-z_][\w.@/]*=)")
+
+
+def _names_the_dir(item: str) -> bool:
+    key = item.partition("=")[0].lstrip("+~")
+    return key not in OBSERVER_GROUPS and key.split(".")[0] not in OBSERVER_GROUPS
 
 
 def sweep_name_of(task_overrides) -> str:

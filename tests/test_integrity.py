@@ -53,6 +53,19 @@ def test_long_run_dir_names_stay_distinct():
     assert sweep_name_of(["a=1", "hydra.launcher.n_jobs=2", "runner.episodes=5"]) == "a=1"
 
 
+def test_what_is_recorded_or_logged_names_no_dir():
+    # recorder and logger keys change no result: a recording added later resumes the same dir
+    assert dirname("agent=fbe,recorder.episodes=5,logger.project=x") == "agent=fbe"
+    assert dirname("recorder.image_every=2") == "default"
+    assert dirname("+recorder.extra=1,agent=fbe") == "agent=fbe"
+    # a value with commas is one item; a key that merely starts with the word is kept
+    assert dirname("agent.scorer.elevation_deg=[-57.1,-2.9],recorder.episodes=1") == \
+        "agent.scorer.elevation_deg=[-57.1,-2.9]"
+    assert dirname("recorders=1") == "recorders=1"
+    assert sweep_name_of(["agent=fbe,rl", "recorder=rerun", "recorder.episodes=2"]) == \
+        "agent=fbe,rl"
+
+
 # -- 2. table rows keyed on the whole config -----------------------------------------------------
 def _ep(i, agent="polo_r", beta=5.0, split="test", **kw):
     return {"episode_id": f"{split}_e{i:03d}", "split": split, "agent": agent, "beta": beta,

@@ -1,0 +1,96 @@
+"""The README's first-hour commands run as written from a fresh directory, and the paths the text
+names exist afterwards (slow: each is a real run, with one episode where the text allows).
+
+Each command is taken from the docs' shell blocks (so an edit there is what is run), executed in
+an empty working directory with ``runner.episodes=1`` (the text's episode counts only set how
+long it runs: run dirs are named without them), and then the run's closing line and the paths
+the text names (``outputs/eval/default/``, the README's recording file, the export beside it)
+are checked on disk. Commands that need a cluster, a 200-episode table or a training budget are
+composed, not run, by ``test_docs_commands.py``.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from test_docs_commands import COMMANDS, ROOT
+
+pytestmark = pytest.mark.slow
+
+# (file, documented command, the paths its text names, relative to the working directory)
+FIRST_HOUR = [
+    ("README.md", "python run.py", ["outputs/eval/default/summary.json",
+                                    "outputs/eval/default/episodes.jsonl"]),
+    ("README.md", "python run.py agent=oracle runner.episodes=5", []),
+    ("README.md", "python run.py agent=polo_r agent.beta=5 detector=gt", []),
+    ("README.md", "python run.py runner=house sim.seed=7", []),
+    ("README.md", "python run.py agent=polonet agent.beta=3", []),
+    ("README.md", "python run.py -m agent=fbe,rl,polonet", []),
+    ("README.md", "python run.py agent=polo_r runner.episodes=2 recorder=rerun",
+     ["outputs/eval/agent=polo_r/recordings/val_h20000_e000.rrd"]),
+    ("docs/recordings.md", "python run.py agent=fbe recorder=rerun recorder.episodes=5",
+     ["outputs/eval/agent=fbe/recordings/val_h20000_e000.rrd"]),
+]
+
+
+def _documented(where: str, command: str) -> str:
+    found = [c for f, c in COMMANDS if f == where and " ".join(c.split()) == command]
+    assert found, f"{where} no longer documents `{command}`: update FIRST_HOUR"
+    return found[0]
+
+
+def _run(words: list[str], cwd: Path) -> subprocess.CompletedProcess:
+    env = {**os.environ, "MUJOCO_GL": "egl", "PYTHONPATH": str(ROOT)}
+    return subprocess.run(words, cwd=cwd, env=env, capture_output=True, text=True, timeout=900)
+
+
+@pytest.mark.parametrize("where,command,paths", FIRST_HOUR,
+                         ids=[c.removeprefix("python run.py").strip() or "main job"
+                              for _, c, _ in FIRST_HOUR])
+def test_a_first_hour_command_runs_as_documented(tmp_path, where, command, paths):
+    words = shlex.split(_documented(where, command))
+    if not any(w.startswith("runner=") and w != "runner=eval" for w in words):
+        words = [w for w in words if not w.startswith("runner.episodes=")] + ["runner.episodes=1"]
+    proc = _run([sys.executable, str(ROOT / "run.py"), *words[2:]], tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    tail = (proc.stdout + proc.stderr).strip().splitlines()
+    assert not [w for w in tail if "Traceback" in w], proc.stderr[-3000:]
+    last = proc.stdout.strip().splitlines()[-3:] + proc.stderr.strip().splitlines()[-3:]
+    named = [p for ln in last
+             for p in re.findall(r"((?:outputs|multirun)/\S+?)[;,]?(?=\s|$)", ln)]
+    assert named, f"no closing line naming what was written: {last}"
+    for p in named:
+        assert (tmp_path / p).exists(), f"the closing line names {p}: missing"
+    for p in paths:
+        assert (tmp_path / p).exists(), f"{where} names {p}: missing after `{command}`"
+
+
+def test_a_recording_exports_as_the_docs_say(tmp_path):
+    run = _documented("docs/recordings.md",
+                      "python run.py agent=fbe recorder=rerun recorder.episodes=5")
+    proc = _run([sys.executable, str(ROOT / "run.py"), *shlex.split(run)[2:],
+                 "runner.episodes=1"], tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    rrd = tmp_path / "outputs/eval/agent=fbe/recordings/val_h20000_e000.rrd"
+    text = (ROOT / "docs/recordings.md").read_text()
+    export = r"(?:polo-export-rrd|python -m polo\.viz\.rrd_export)"
+    docs = re.findall(rf"^({export} [^#\n]*?)\s*(?:#.*)?$", text, re.M)
+    assert len(docs) >= 3, docs
+    for doc in docs:
+        for placeholder in ("outputs/eval/<run>/recordings/val_h20000_e001.rrd",
+                            "outputs/eval/<run>/recordings/*.rrd", "<file>.rrd"):
+            doc = doc.replace(placeholder, str(rrd))
+        words = shlex.split(doc)
+        words = words[3:] if words[0] == "python" else words[1:]
+        if "--format" in words and words[words.index("--format") + 1] == "mp4":
+            pytest.importorskip("av", reason="mp4 export needs the video extra")
+        proc = _run([sys.executable, "-m", "polo.viz.rrd_export", *words], tmp_path)
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        assert " frames -> " in proc.stdout
+    assert rrd.with_suffix(".gif").is_file()  # "-> val_h20000_e001.gif beside it"
