@@ -2,20 +2,15 @@
 speed."""
 
 import gzip
-import importlib.util
 import json
-from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-
 
 def _script():
-    spec = importlib.util.spec_from_file_location("row_times", ROOT / "scripts" / "row_times.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    from polo.tools import row_times
+
+    return row_times
 
 
 def test_paused_episode_is_counted_at_the_median_speed(tmp_path, capsys):

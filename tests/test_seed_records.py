@@ -25,8 +25,7 @@ def _records(run_dir: Path) -> list[dict]:
 
 
 def test_an_empty_run_dir_resumes_from_compressed_records(tmp_path):
-    sys.path.insert(0, str(ROOT / "scripts"))
-    from publish_records import main as publish
+    from polo.tools.publish_records import main as publish
 
     first = tmp_path / "sweep" / "+row=random"
     res = _run("runner.episodes=2", f"hydra.run.dir='{first}'")
@@ -64,8 +63,7 @@ def test_shards_of_a_row_publish_one_row_and_each_shard_resumes_from_it(tmp_path
     carry the unsharded config's hash, ``runner=table`` shows one row, and a shard (or the
     unsharded run) seeded from the archive takes its own episodes back instead of re-running
     them."""
-    sys.path.insert(0, str(ROOT / "scripts"))
-    from publish_records import main as publish
+    from polo.tools.publish_records import main as publish
 
     sweep = tmp_path / "sweep"
     for k in (0, 1):

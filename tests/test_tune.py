@@ -5,7 +5,6 @@ Tests that need the tune extra skip without it."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
 import subprocess
@@ -26,10 +25,9 @@ ROW = CONF_DIR / "row" / "polonet_tuned.yaml"
 
 
 def _script():
-    spec = importlib.util.spec_from_file_location("tuned_row", ROOT / "scripts" / "tuned_row.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    from polo.tools import tuned_row
+
+    return tuned_row
 
 
 def _optuna():

@@ -1,0 +1,11 @@
+"""Command-line tools over records and run dirs (``python -m polo.tools.<name>``; each is also
+``python scripts/<name>.py``): publishing records, old-against-new and ablation tables, a tuned
+row, row times, traces' calibration, record verification, POLoNet probes, the RL curve."""
+
+import sys
+
+
+def error(message: str) -> int:
+    """A tool's one-line error on stderr; returns its exit status (2: bad input)."""
+    print(f"error: {message}", file=sys.stderr)
+    return 2
