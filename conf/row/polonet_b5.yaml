@@ -1,9 +1,6 @@
 # @package _global_
-# Results-table row: POLoNet, beta = 5, DETIC-like perception.
+# Results-table row: POLoNet, beta = 5 (the agents' default), DETIC-like perception.
 defaults:
   - override /agent: polonet
   - override /detector: detic_like
   - _self_
-
-agent:
-  beta: 5.0
