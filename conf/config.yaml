@@ -10,7 +10,7 @@ defaults:
   - recorder: none
   - logger: none
   - runner: eval
-  - protocol: v9   # the search protocol (conf/protocol/): v1 = the paper-era tables', v9 = the stall
+  - protocol: v10  # the search protocol (conf/protocol/): v1 = the paper-era tables', v10 = the stall
                    # ablation's (docs/search.md); experiment=paper_table names its own
   - _self_
   - experiment: null

@@ -428,9 +428,29 @@ def test_the_protocol_arms_are_their_protocols(arm_name, protocol, agent):
             OmegaConf.to_container(proto[node], resolve=True), node
 
 
-def test_protocol_v9_is_the_default_and_the_paper_table_names_it():
+AGENTS = ("random", "oracle", "fbe", "max_coverage", "max_prob", "polo_2d", "polo_r", "polo_exact",
+          "polonet", "rl")
+
+
+def test_protocol_v10_is_the_default_and_changes_only_polo_2d():
+    from omegaconf import OmegaConf
+
+    for agent in AGENTS:
+        v9 = compose_config([f"agent={agent}", "protocol=v9"])
+        v10 = compose_config([f"agent={agent}"])
+        for node in ("agent", "mapper", "planner", "detector", "sim"):
+            a, b = (OmegaConf.to_container(c[node], resolve=True) for c in (v9, v10))
+            if agent == "polo_2d" and node == "agent":
+                assert a["scorer"].pop("floor_is_obstacle") is True
+                assert b["scorer"].pop("floor_is_obstacle") is False
+            assert a == b, (agent, node)
+    table = compose_config(["experiment=paper_table", "+row=polo_2d"])
+    assert table.agent.scorer.floor_is_obstacle is False
+
+
+def test_protocol_v9_and_the_paper_table():
     v8 = compose_config(["agent=polonet", "protocol=v8"])
-    v9 = compose_config(["agent=polonet"])
+    v9 = compose_config(["agent=polonet", "protocol=v9"])
     assert v9.agent.approach_reach == 0.9 and v9.mapper.p_min == 1e-4
     assert v8.agent.approach_reach is None and v8.mapper.p_min == 1e-6
     assert v8.agent.approach_guard and v8.agent.stop_at_rejected and v8.agent.spent_gain == 0.5
