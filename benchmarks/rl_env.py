@@ -20,8 +20,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 def factories(overrides: list[str]) -> dict:
     """``make_sim`` / ``make_detector`` of the composed config, made as ``runner=train_rl``
     makes them."""
+    from polo.config import env_components
     from polo.testing import config_node
-    from runners.train_rl import env_components
 
     return env_components(config_node("sim", overrides), config_node("detector", overrides))
 
@@ -50,8 +50,8 @@ def bench_vec(components: dict, steps: int, max_steps: int, n_envs: int) -> floa
     import numpy as np
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
+    from polo.rl.training import EnvFactory
     from polo.testing import env_params
-    from runners.train_rl import EnvFactory
 
     kwargs = {**env_params(episodes=4, max_steps=max_steps), **components}
     vec = SubprocVecEnv([EnvFactory(kwargs) for _ in range(n_envs)], start_method="forkserver")

@@ -12,6 +12,7 @@ import sys
 import traceback
 from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import InterpolationToMissingValueError, MissingMandatoryValue
@@ -297,3 +298,42 @@ def compose_with_runtime(overrides=(), output_dir: str | Path = "outputs/adhoc")
         cfg.hydra.runtime.output_dir = str(output_dir)
     HydraConfig.instance().set_config(cfg)
     return cfg
+
+
+# -- components from config nodes, picklable for worker processes (runner=train_rl) -----------
+def plain_config(node: Any) -> Any:
+    """A Hydra config node as a resolved plain container (picklable for worker processes)."""
+    from omegaconf import ListConfig
+
+    if isinstance(node, (DictConfig, ListConfig)):
+        return OmegaConf.to_container(node, resolve=True)
+    return node
+
+
+def is_component_config(node: Any) -> bool:
+    return isinstance(node, Mapping) and "_target_" in node
+
+
+def instantiate_node(node: Any, *, partial: bool = False) -> Any:
+    """The component a Hydra config node (``_target_``) describes, or with ``partial`` a
+    zero-argument factory of it (a ``functools.partial`` of plain data: it pickles, for worker
+    processes); anything else is returned as it is."""
+    node = plain_config(node)
+    if not is_component_config(node):
+        return node
+    from hydra.utils import instantiate
+
+    return instantiate(node, _partial_=partial, _convert_="partial")
+
+
+def env_components(sim: Any, detector: Any) -> dict:
+    """:class:`polo.rl.env.ObjectNavEnv`'s component keywords: ``make_sim`` / ``make_detector``
+    factories from configs (each environment builds its own), or ``sim`` / ``detector`` objects as
+    given."""
+    out = {}
+    for name, node in (("sim", plain_config(sim)), ("detector", plain_config(detector))):
+        if is_component_config(node):
+            out[f"make_{name}"] = instantiate_node(node, partial=True)
+        else:
+            out[name] = node
+    return out

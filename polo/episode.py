@@ -152,3 +152,23 @@ def run_episode(
         if getattr(recorder, "errors", None):
             result["recording_errors"] = dict(recorder.errors)
     return result
+
+
+class StepProgressHook:
+    """Shows the running episode's step on the progress bar (every 25 steps), so a slow episode
+    (POLo exact: about a minute) visibly advances; it adds nothing to the record."""
+
+    EVERY = 25
+
+    def __init__(self, bar):
+        self.bar = bar
+
+    def start(self, episode, agent, mapper) -> None:
+        self._id = episode.episode_id
+
+    def step(self, step, percept, action, info) -> None:
+        if step % self.EVERY == 0:
+            self.bar.set_postfix_str(f"{self._id} step {step}", refresh=True)
+
+    def end(self, result: dict) -> dict:
+        return {}

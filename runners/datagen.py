@@ -31,16 +31,13 @@ from polo.learning.features import navigable_cells, path_cost_from_center, polon
 from polo.learning.shards import read_shard, write_shard
 from polo.provenance import code_version
 from polo.results import write_text_atomic
+from polo.rundir import safe_name
 from polo.scoring.polo import check_delta_above_prior
 from polo.types import Action, Percept, ScoringGrid, Task
 
 log = logging.getLogger(__name__)
 
 SPLITS = ("train", "val", "test")
-
-
-def _fname(episode_id: str) -> str:
-    return "".join(c if c.isalnum() or c in "-_." else "_" for c in str(episode_id))
 
 
 def promising_neighbourhood(grid: ScoringGrid, delta: float, radius: float) -> np.ndarray:
@@ -368,7 +365,7 @@ class DatagenRunner:
         eps = self.sim.episodes(split, count * self.episode_stride)[::self.episode_stride]
         mine = [(i, e) for i, e in enumerate(eps) if i % self.num_shards == self.shard]
         todo = [(i, e) for i, e in mine
-                if e.episode_id not in done and _fname(e.episode_id) not in pending]
+                if e.episode_id not in done and safe_name(e.episode_id) not in pending]
         if len(todo) < len(mine):
             log.info("datagen %s: resuming, %d of %d episodes done", split,
                      len(mine) - len(todo), len(mine))
@@ -380,7 +377,7 @@ class DatagenRunner:
             agent = self.agents[i % len(self.agents)]
             pairs = self.rollout(ep, agent)
             if pairs:
-                write_shard(pending_dir / f"{_fname(ep.episode_id)}.npz", pairs)
+                write_shard(pending_dir / f"{safe_name(ep.episode_id)}.npz", pairs)
                 new_pairs += len(pairs)
             else:  # remember it so a resume does not redo it
                 index.setdefault("empty_episodes", []).append(ep.episode_id)

@@ -46,154 +46,21 @@ from polo.episode import run_episode
 from polo.errors import ConfigError, DataFileError, check_choice, check_int, check_range
 from polo.provenance import code_version
 from polo.results import write_text_atomic
-from polo.rl.demos import quantize, read_demo, write_demo
-from polo.rl.obs import ObsSpec, build_observation
+from polo.rl.demos import (
+    DaggerDriver,
+    DemoRecorder,
+    ReplayAgent,
+    executed_actions,
+    files_summary,
+    quantize,
+    read_demo,
+    write_demo,
+)
+from polo.rl.obs import ObsSpec
+from polo.rundir import safe_name
 from polo.scoring.polo import check_delta_above_prior
 
 log = logging.getLogger(__name__)
-
-
-def _fname(episode_id: str) -> str:
-    return "".join(c if c.isalnum() or c in "-_." else "_" for c in str(episode_id))
-
-
-class DemoRecorder:
-    """A :class:`polo.types.Recorder` that keeps the RL observation and the action of each step.
-
-    ``labels``: an object whose ``last_label`` is the action to record for the step just taken
-    (a :class:`DaggerDriver`: the expert's choice where the learner drove); None records the
-    executed action. The observation's previous action is always the executed one.
-    ``step_offset`` is added to the step count the observation's step fraction is built from.
-    """
-
-    def __init__(self, spec: ObsSpec, labels=None, step_offset: int = 0):
-        self.spec = spec
-        self.step_offset = int(step_offset)
-        self.labels = labels
-        self.images: list[np.ndarray] = []
-        self.states: list[np.ndarray] = []
-        self.actions: list[int] = []
-        self._executed: list[int] = []
-        self._start = None
-        self._goal = ""
-
-    def start_episode(self, episode, house, truth) -> None:
-        self.images, self.states, self.actions, self._executed = [], [], [], []
-        self._start, self._goal = None, episode.goal_category
-
-    def log_step(self, step, percept, action, info, metrics) -> None:
-        if self._start is None:
-            self._start = percept.obs.pose  # the episode start: the env's GPS origin
-        o = build_observation(self.spec, percept.obs, percept.detection, start=self._start,
-                              step=step + self.step_offset, goal_category=self._goal,
-                              prev_action=self._executed[-1] if self._executed else None)
-        self.images.append(o["image"])
-        self.states.append(o["state"])
-        self._executed.append(int(action))
-        self.actions.append(int(action if self.labels is None else self.labels.last_label))
-
-    def end_episode(self, result: dict) -> None:
-        return None
-
-
-def _files_summary(files: list[Path]) -> dict:
-    """Counts of demonstration ``files``: episodes, successful ones, steps, bytes on disk."""
-    metas = [read_demo(f) for f in files]
-    steps = sum(m["steps"] for m in metas)
-    size = sum(f.stat().st_size for f in files)
-    return {"episodes": len(metas),
-            "successful_episodes": int(sum(bool(m["success"]) for m in metas)),
-            "steps": int(steps),
-            "successful_steps": int(sum(m["steps"] for m in metas if m["success"])),
-            "bytes": int(size),
-            "bytes_per_step": size / steps if steps else None}
-
-
-class ReplayAgent:
-    """Executes the recorded actions of one demonstration (no map, no planning) and reports the
-    recorded label of each step as :attr:`last_label` (for :class:`DemoRecorder`)."""
-
-    uses_maps = False
-    needs_truth = False
-    name = "replay"
-
-    def __init__(self, executed: np.ndarray, labels: np.ndarray):
-        self.executed, self.labels = np.asarray(executed), np.asarray(labels)
-        self._t = 0
-        self.last_label: int | None = None
-
-    def reset(self, task, camera) -> None:
-        self._t, self.last_label = 0, None
-
-    def act(self, percept):
-        from polo.types import Action
-
-        if self._t >= len(self.executed):
-            raise RuntimeError("replay ran past the recorded actions")
-        a = int(self.executed[self._t])
-        self.last_label = int(self.labels[self._t])
-        self._t += 1
-        return Action(a)
-
-
-def executed_actions(demo: dict, max_steps: int | None) -> np.ndarray:
-    """The actions a demonstration's robot executed. Expert-driven files store them; DAgger
-    files store the expert's labels, and the executed action of step t is the previous-action
-    one-hot of step t + 1 (the last step executed STOP when the episode ended before
-    ``max_steps``, else its label; no observation follows it)."""
-    from polo.rl.obs import N_ACTIONS
-    from polo.types import Action
-
-    labels = np.asarray(demo["action"], dtype=np.int64)
-    if not str(demo["expert"]).split("_near")[0].endswith("_dagger"):
-        return labels
-    if not demo["obs_spec"].get("prev_action", False):
-        raise ConfigError("runner.replay_from", f"{demo['expert']}/{demo['episode_id']}: a DAgger "
-                          "file without the previous-action feature cannot be replayed")
-    prev = np.asarray(demo["state"])[:, -N_ACTIONS:]
-    out = labels.copy()
-    out[:-1] = prev[1:].argmax(axis=1)
-    ended_early = max_steps is None or len(labels) < max_steps
-    out[-1] = int(Action.STOP) if ended_early else labels[-1]
-    return out
-
-
-class DaggerDriver:
-    """DAgger's data collection as an agent: the ``learner`` (an ``agent=rl`` policy) drives
-    and the ``expert`` labels. Both see every percept (the expert keeps its own map along the
-    learner's path); each step executes the learner's action, or with probability ``mix`` the
-    expert's, and :attr:`last_label` is the expert's choice there."""
-
-    uses_beta = False
-    needs_truth = False
-
-    def __init__(self, expert, learner, mix: float):
-        self.expert, self.learner, self.mix = expert, learner, float(mix)
-        self.uses_maps = bool(getattr(expert, "uses_maps", False))
-        self.name = f"{getattr(expert, 'name', 'expert')}_dagger"
-        self._rng = np.random.default_rng(0)
-        self.last_label: int | None = None
-        self.last_info = None
-
-    def seed(self, seed: int) -> None:
-        for a in (self.expert, self.learner):
-            if hasattr(a, "seed"):
-                a.seed(seed)
-        self._rng = np.random.default_rng(seed + 1)
-
-    def reset(self, task, camera) -> None:
-        self.expert.reset(task, camera)
-        self.learner.reset(task, camera)
-        self.last_label = None
-
-    def act(self, percept):
-        label = self.expert.act(percept)
-        mine = self.learner.act(percept)
-        action = label if self._rng.random() < self.mix else mine
-        self.learner._prev_action = int(action)  # the learner observes what was executed
-        self.last_label = int(label)
-        self.last_info = getattr(self.expert, "last_info", None)
-        return action
 
 
 class DemosRunner:
@@ -342,7 +209,7 @@ class DemosRunner:
                 + ("_near" if self.start == "near_goal" else ""))
 
     def path(self, expert: str, episode_id: str) -> Path:
-        return self.demo_dir / self.key(expert) / f"{_fname(episode_id)}.npz"
+        return self.demo_dir / self.key(expert) / f"{safe_name(episode_id)}.npz"
 
     def record(self, expert: str, episode) -> dict:
         """Run ``expert`` (or the driver, labelled by it) on ``episode``; write its file; return
@@ -458,7 +325,7 @@ class DemosRunner:
                    "s_per_step": round(wall / new_steps, 4) if new_steps else None,
                    "experts": {}}
         for g in groups:
-            summary["experts"][g] = _files_summary(
+            summary["experts"][g] = files_summary(
                 [self.demo_dir / g / f.name for f in mine if f.parent.name == g])
         self._write_summary(summary)
         log.info("demos: replayed %d files (%d steps) in %.0f s", len(todo), new_steps, wall)
@@ -504,7 +371,7 @@ class DemosRunner:
         for x in self.agents:
             n_new = new[x]["steps"]
             summary["experts"][self.key(x)] = {
-                **_files_summary([self.path(x, e.episode_id) for e in mine]),
+                **files_summary([self.path(x, e.episode_id) for e in mine]),
                 "new_episodes": new[x]["episodes"],
                 "new_steps": n_new,
                 "wall_s": round(wall[x], 2),

@@ -18,21 +18,17 @@ resolved config and one code version:
 
 from __future__ import annotations
 
-import errno
 import json
 import logging
-import os
 import time
 import traceback
 from pathlib import Path
 
 from tqdm.auto import tqdm
 
-from polo.episode import run_episode
+from polo.episode import StepProgressHook, run_episode
 from polo.errors import (
     ConfigError,
-    PoloError,
-    RunDirBusy,
     check_choice,
     check_int,
     check_range,
@@ -60,89 +56,11 @@ from polo.results import (
     read_records,
     write_text_atomic,
 )
+from polo.rundir import RunDirLock, other_code_line, results_write_error
 from polo.scoring.polo import check_delta_above_prior
 from polo.trace import TraceHook
 
 log = logging.getLogger(__name__)
-
-class StepProgressHook:
-    """Shows the running episode's step on the progress bar (every 25 steps), so a slow episode
-    (POLo exact: about a minute) visibly advances; it adds nothing to the record."""
-
-    EVERY = 25
-
-    def __init__(self, bar):
-        self.bar = bar
-
-    def start(self, episode, agent, mapper) -> None:
-        self._id = episode.episode_id
-
-    def step(self, step, percept, action, info) -> None:
-        if step % self.EVERY == 0:
-            self.bar.set_postfix_str(f"{self._id} step {step}", refresh=True)
-
-    def end(self, result: dict) -> dict:
-        return {}
-
-
-class RunDirLock:
-    """Advisory exclusive lock on ``<run dir>/.lock`` (``fcntl.flock``; released when the
-    process ends, however it ends). A second process on the same run dir gets a one-line error."""
-
-    def __init__(self, run_dir: Path):
-        self.path = Path(run_dir) / ".lock"
-        self._fd: int | None = None
-
-    def acquire(self) -> None:
-        import fcntl
-
-        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError as exc:
-            other = os.pread(fd, 64, 0).decode(errors="replace").strip() or "?"
-            os.close(fd)
-            if exc.errno in (errno.EAGAIN, errno.EACCES, errno.EWOULDBLOCK):
-                raise RunDirBusy(f"{display_path(self.path.parent)}: another process (pid "
-                                f"{other}) is running in this run dir; wait for it or choose "
-                                "another hydra.run.dir") from None
-            raise
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, str(os.getpid()).encode(), 0)
-        self._fd = fd
-
-    def release(self) -> None:
-        if self._fd is not None:
-            os.close(self._fd)  # closing the descriptor drops the flock
-            self._fd = None
-
-
-def other_code_line(where: str, done: list[dict], mine: str, *, seeded: bool) -> str:
-    """Why a run dir holding episodes of other code is refused, and the three ways on: run the
-    commit that wrote them (a git worktree), start afresh, or mix them."""
-    other = sorted({str(r.get("code_hash")) for r in done if r.get("code_hash") != mine})
-    versions = {str(r.get("code_version", "")).partition("+")[2] for r in done
-                if r.get("code_hash") != mine} - {""}
-    commits = sorted({v.removesuffix("-dirty") for v in versions})
-    dirty = any(v.endswith("-dirty") for v in versions)
-    by = (f", run by commit {', '.join(commits)}{' with uncommitted changes' if dirty else ''}"
-          if commits else "")
-    same = (f"extend them with that code (git worktree add ../polo-{commits[0]} {commits[0]}, "
-            "and run there), " if len(commits) == 1 and not dirty else "")
-    fresh = ("start afresh with runner.seed_records=null" if seeded
-             else "resume in a new hydra.run.dir")
-    return (f"{where} holds episodes of other code (code_hash {', '.join(other)}{by}; this code "
-            f"is {mine}); {same}{fresh}, or pass runner.accept_code_change=true to mix them")
-
-
-def _os_error(path: Path, exc: OSError) -> PoloError:
-    """A one-line error for a results directory that cannot be written."""
-    why = {errno.ENOSPC: "no space left on the device", errno.EDQUOT: "disk quota exceeded",
-           errno.EROFS: "read-only file system", errno.EACCES: "permission denied",
-           errno.EPERM: "permission denied"}.get(exc.errno, exc.strerror or str(exc))
-    return PoloError(f"cannot write results to {display_path(path)}: {why} (episodes already "
-                     "written are kept; free space or fix permissions and re-run to resume)")
-
 
 class EvalRunner:
     """Evaluate one agent configuration on a split.
@@ -235,7 +153,7 @@ class EvalRunner:
             self._lock = RunDirLock(self.output_dir)
             self._lock.acquire()
         except OSError as exc:
-            raise _os_error(self.output_dir, exc) from None
+            raise results_write_error(self.output_dir, exc) from None
         where = display_path(self.output_dir)
         cfg_path = self.output_dir / "run_config.json"
         mine = strip_config(self.config)
@@ -300,7 +218,7 @@ class EvalRunner:
             for r in mine:
                 append_jsonl(self.episodes_path, r)
         except OSError as exc:
-            raise _os_error(self.output_dir, exc) from None
+            raise results_write_error(self.output_dir, exc) from None
 
     def _episode_list(self):
         eps = self.sim.episodes(self.split, self.episodes)
@@ -358,7 +276,7 @@ class EvalRunner:
                 try:
                     append_jsonl(self.episodes_path, record)
                 except OSError as exc:
-                    raise _os_error(self.output_dir, exc) from None
+                    raise results_write_error(self.output_dir, exc) from None
                 results.append(record)
                 if self.logger is not None:
                     self.logger.log({f"episode/{k}": float(record[k]) for k in METRIC_KEYS},
@@ -440,7 +358,7 @@ class EvalRunner:
             write_text_atomic(self.output_dir / name, json.dumps(
                 jsonable(obj), indent=1, sort_keys=sort_keys, default=str, allow_nan=False))
         except OSError as exc:
-            raise _os_error(self.output_dir, exc) from None
+            raise results_write_error(self.output_dir, exc) from None
 
     def write_summary(self, results: list[dict]) -> dict:
         agg = aggregate(results)

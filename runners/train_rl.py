@@ -34,158 +34,35 @@ import json
 import logging
 import math
 import os
-import re
 import time
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from polo.config import env_components, instantiate_node, is_component_config, plain_config
 from polo.errors import ConfigError, build_params, check_choice, check_int, check_range
 from polo.results import atomic_path
 from polo.rl.curves import plot_training_curve, read_train_log
 from polo.rl.env import EnvParams
 from polo.rl.obs import ObsSpec
+from polo.rl.training import (
+    CHECKPOINT_RE,
+    EnvFactory,
+    PPOParams,
+    evaluate_policy,
+    latest_checkpoint,
+)
 
 log = logging.getLogger(__name__)
 
-CHECKPOINT_RE = re.compile(r"^ppo_(\d+)\.zip$")
 BC_CHECKPOINT = "bc.zip"
 STOP_MASK_LOGIT = 50.0  # ppo_stop="bc": STOP's logit is lowered by this while PPO runs
 # keys of runner.bc: the BCParams fields plus the demonstrations directory
 BC_KEYS = ("demos_dir", "epochs", "learning_rate", "batch_episodes", "seq_len", "stop_weight",
            "val_fraction", "failed", "failed_weight", "max_grad_norm")
-
-
-@dataclass(frozen=True)
-class PPOParams:
-    """PPO's hyperparameters under stable-baselines3's names (``PPO(**asdict(params))``);
-    ``runner=train_rl`` sets every field."""
-
-    learning_rate: float
-    n_steps: int
-    batch_size: int
-    n_epochs: int
-    gamma: float
-    gae_lambda: float
-    clip_range: float
-    ent_coef: float
-    vf_coef: float
-    max_grad_norm: float
-
-    def __post_init__(self) -> None:
-        for name, lo in (("n_steps", 2), ("batch_size", 2), ("n_epochs", 1)):
-            object.__setattr__(self, name, check_int(f"runner.{name}", getattr(self, name), lo))
-        for name, lo, hi, lo_open in (("learning_rate", 0, None, True), ("gamma", 0, 1, False),
-                                      ("gae_lambda", 0, 1, False), ("clip_range", 0, None, True),
-                                      ("ent_coef", 0, None, False), ("vf_coef", 0, None, False),
-                                      ("max_grad_norm", 0, None, True)):
-            check_range(f"runner.{name}", getattr(self, name), lo, hi, lo_open=lo_open)
-            object.__setattr__(self, name, float(getattr(self, name)))
-
-
-def _plain(node: Any) -> Any:
-    """A Hydra config node as a resolved plain container (picklable for worker processes)."""
-    try:
-        from omegaconf import DictConfig, ListConfig, OmegaConf
-
-        if isinstance(node, (DictConfig, ListConfig)):
-            return OmegaConf.to_container(node, resolve=True)
-    except ImportError:  # pragma: no cover
-        pass
-    return node
-
-
-def _is_config(node: Any) -> bool:
-    return isinstance(node, Mapping) and "_target_" in node
-
-
-def instantiate_node(node: Any, *, partial: bool = False) -> Any:
-    """The component a Hydra config node (``_target_``) describes, or with ``partial`` a
-    zero-argument factory of it (a ``functools.partial`` of plain data: it pickles, for worker
-    processes); anything else is returned as it is."""
-    node = _plain(node)
-    if not _is_config(node):
-        return node
-    from hydra.utils import instantiate
-
-    return instantiate(node, _partial_=partial, _convert_="partial")
-
-
-def env_components(sim: Any, detector: Any) -> dict:
-    """:class:`ObjectNavEnv`'s component keywords: ``make_sim`` / ``make_detector`` factories
-    from configs (each environment builds its own), or ``sim`` / ``detector`` objects as given."""
-    out = {}
-    for name, node in (("sim", _plain(sim)), ("detector", _plain(detector))):
-        if _is_config(node):
-            out[f"make_{name}"] = instantiate_node(node, partial=True)
-        else:
-            out[name] = node
-    return out
-
-
-class EnvFactory:
-    """Picklable constructor of one monitored :class:`ObjectNavEnv` (run inside each worker).
-
-    Args:
-        env_kwargs: :class:`ObjectNavEnv`'s keywords, its components among them
-            (:func:`env_components`).
-        torch_threads: torch threads of the worker.
-    """
-
-    def __init__(self, env_kwargs: dict, torch_threads: int = 1):
-        self.env_kwargs = env_kwargs
-        self.torch_threads = torch_threads
-
-    def __call__(self):
-        import torch
-        from stable_baselines3.common.monitor import Monitor
-
-        from polo.rl.env import ObjectNavEnv
-
-        torch.set_num_threads(self.torch_threads)
-        env = ObjectNavEnv(**self.env_kwargs)
-        return Monitor(env, info_keywords=("success",))
-
-
-def latest_checkpoint(directory: Path) -> tuple[int, Path] | None:
-    """The (timesteps, path) of the newest ``ppo_<timesteps>.zip`` in ``directory``."""
-    best = None
-    if directory.is_dir():
-        for p in directory.iterdir():
-            m = CHECKPOINT_RE.match(p.name)
-            if m and (best is None or int(m.group(1)) > best[0]):
-                best = (int(m.group(1)), p)
-    return best
-
-
-def evaluate_policy(model, env, episodes: list, *, seed: int, deterministic: bool = False,
-                    stop_threshold: float | None = None) -> dict:
-    """Run ``model`` (recurrent or not) on the given :class:`EpisodeSpec` s of ``env`` (an
-    :class:`ObjectNavEnv`), acting as ``agent=rl`` does (:class:`polo.rl.policy.PolicyActor`,
-    actions sampled with a per-episode seed unless ``deterministic``); success rate, mean reward
-    and mean length."""
-    from polo.rl.policy import PolicyActor
-
-    actor = PolicyActor(model, deterministic=deterministic, stop_threshold=stop_threshold)
-    succ, rew, length = [], [], []
-    env.reset(seed=seed)
-    for i, ep in enumerate(episodes):
-        actor.reset(seed + i)
-        obs, _ = env.reset(options={"episode": ep})
-        total, done, n, info = 0.0, False, 0, {}
-        while not done:
-            obs, r, term, trunc, info = env.step(actor.act(obs))
-            total += r
-            n += 1
-            done = term or trunc
-        succ.append(bool(info.get("success")))
-        rew.append(total)
-        length.append(n)
-    return {"eval/success": float(np.mean(succ)), "eval/reward": float(np.mean(rew)),
-            "eval/ep_len": float(np.mean(length)), "eval/episodes": len(episodes)}
 
 
 def _make_callback(runner: TrainRLRunner, start_steps: int, t_start: float, wall_offset: float):
@@ -359,7 +236,7 @@ class TrainRLRunner:
 
         check_choice("runner.algo", algo, ALGORITHMS)
         check_int("runner.lstm_hidden_size", lstm_hidden_size, 1)
-        bc = dict(_plain(bc) or {})
+        bc = dict(plain_config(bc) or {})
         unknown = sorted(set(bc) - set(BC_KEYS))
         if unknown:
             raise ConfigError(f"runner.bc.{unknown[0]}", f"unknown key; runner.bc takes {BC_KEYS}")
@@ -381,11 +258,11 @@ class TrainRLRunner:
             check_range("runner.max_wall_s", max_wall_s, 0, lo_open=True)
         check_int("runner.torch_threads", torch_threads, 1)
 
-        self.sim, self.detector = _plain(sim), _plain(detector)
+        self.sim, self.detector = plain_config(sim), plain_config(detector)
         for key, node in (("runner.sim", self.sim), ("runner.detector", self.detector)):
             if node is None:
                 raise ConfigError(key, "is required")
-            if not _is_config(node) and n_envs > 1:
+            if not is_component_config(node) and n_envs > 1:
                 raise ConfigError(
                     key,
                     "n_envs > 1 needs the component's config (each worker "
@@ -625,7 +502,7 @@ class TrainRLRunner:
         return DummyVecEnv(fns)
 
     def _max_depth(self) -> float:
-        if _is_config(self.sim):
+        if is_component_config(self.sim):
             cam = self.sim.get("camera") or {}
             return float(cam.get("max_depth", 10.0)) if isinstance(cam, Mapping) else 10.0
         return float(self.sim.camera.max_depth)

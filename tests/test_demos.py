@@ -298,8 +298,8 @@ def test_replay_re_renders_recorded_demonstrations(first_run, tmp_path):
 
 
 def test_executed_actions_of_dagger_files_come_from_the_previous_action():
+    from polo.rl.demos import executed_actions
     from polo.rl.obs import N_ACTIONS
-    from runners.demos import executed_actions
 
     executed = np.array([1, 2, 2, 0])
     state = np.zeros((4, 21), np.float32)

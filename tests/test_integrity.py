@@ -228,7 +228,7 @@ def test_foreign_episodes_are_never_adopted(tmp_path, damage):
 
 # -- 5. one writer per run dir -------------------------------------------------------------------
 def test_a_second_process_cannot_append_to_a_running_dir(tmp_path):
-    from runners.eval import RunDirLock
+    from polo.rundir import RunDirLock
 
     first = RunDirLock(tmp_path)
     first.acquire()

@@ -36,7 +36,7 @@ def train_rl(**kw):
 def components():
     """``make_sim`` / ``make_detector``: factories of the real sim/detector configs, made as the
     training runner makes them."""
-    from runners.train_rl import env_components
+    from polo.config import env_components
 
     return env_components(config_node("sim"), config_node("detector"))
 

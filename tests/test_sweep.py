@@ -152,9 +152,9 @@ def test_default_sweep_dir_gets_table_and_is_resumable(tmp_path):
 def test_a_sweep_sharing_its_dir_is_judged_on_its_own_jobs(tmp_path):
     """Another sweep's job that is still running in the same sweep dir (locked, part-way) neither
     fails this sweep nor gets an error.txt from a job of this one that its lock refused."""
+    from polo.rundir import RunDirLock
     from polo.sweep_jobs import JOBS_DIR
     from polo.testing import eval_runner
-    from runners.eval import RunDirLock
 
     fast = ["agent=random", "runner.episodes=1", "runner.max_steps=8", "runner.progress=false",
             "runner.split=val"]

@@ -6,5 +6,6 @@ def episode_file(folder, episode_id: str, suffix: str):
     picture's path)."""
     from pathlib import Path
 
-    safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in episode_id)
-    return Path(folder) / f"{safe}{suffix}"
+    from polo.rundir import safe_name
+
+    return Path(folder) / f"{safe_name(episode_id)}{suffix}"
