@@ -502,9 +502,11 @@ class TrainRLRunner:
         return DummyVecEnv(fns)
 
     def _max_depth(self) -> float:
-        if is_component_config(self.sim):
-            cam = self.sim.get("camera") or {}
-            return float(cam.get("max_depth", 10.0)) if isinstance(cam, Mapping) else 10.0
+        if is_component_config(self.sim):  # the sim config owns the depth range (sim.camera)
+            cam = self.sim.get("camera")
+            if not isinstance(cam, Mapping) or "max_depth" not in cam:
+                raise ConfigError("runner.sim.camera.max_depth", "is required (the depth range)")
+            return float(cam["max_depth"])
         return float(self.sim.camera.max_depth)
 
     def _build_model(self, vec, found, obs_spec):

@@ -349,7 +349,7 @@ def test_polonet_input_values():
     m = _handmade()
     g = m.grid3d
     cx, cy = g.origin_x + 1.05, g.origin_y + 1.05
-    x = m.polonet_input(cx, cy)
+    x = m.polonet_input(cx, cy, 192)
     assert x.shape == (15, 192, 192) and x.dtype == np.float32
     c = 96
     assert x[1, c, c] == pytest.approx(0.8)

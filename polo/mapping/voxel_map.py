@@ -535,7 +535,7 @@ class Voxel3DMapper:
         return out, spec.grid2d()
 
     # ------------------------------------------------------------------ 10 cm views
-    def scoring_grid(self, center_x: float, center_y: float, size: int = 192) -> ScoringGrid:
+    def scoring_grid(self, center_x: float, center_y: float, size: int) -> ScoringGrid:
         """10 cm crop of ``size`` x ``size`` cells around (center_x, center_y), 2x2x2 pooled.
 
         The crop is aligned to the 10 cm lattice of the global grid (cell ``j`` covers global
@@ -571,7 +571,7 @@ class Voxel3DMapper:
         grid = GridSpec2D(spec.origin_x + x0 * res, spec.origin_y + y0 * res, res, size, size)
         return ScoringGrid(state=state, prob=prob, grid=grid)
 
-    def polonet_input(self, center_x: float, center_y: float, size: int = 192) -> np.ndarray:
+    def polonet_input(self, center_x: float, center_y: float, size: int) -> np.ndarray:
         """POLoNet input: float32 [15, size, size], -1 unobserved else p(v)."""
         sg = self.scoring_grid(center_x, center_y, size)
         return np.where(sg.state == ScoringGrid.UNKNOWN, np.float32(-1.0), sg.prob)
