@@ -27,7 +27,12 @@ from tqdm.auto import tqdm
 
 from polo.episode import episode_seed
 from polo.errors import ConfigError, check_int, check_range
-from polo.learning.features import navigable_cells, path_cost_from_center, polonet_input
+from polo.learning.features import (
+    navigable_cells,
+    path_cost_from_center,
+    polonet_input,
+    promising_neighbourhood,
+)
 from polo.learning.shards import read_shard, write_shard
 from polo.provenance import code_version
 from polo.results import write_text_atomic
@@ -38,18 +43,6 @@ from polo.types import Action, Percept, ScoringGrid, Task
 log = logging.getLogger(__name__)
 
 SPLITS = ("train", "val", "test")
-
-
-def promising_neighbourhood(grid: ScoringGrid, delta: float, radius: float) -> np.ndarray:
-    """bool ``[Y, X]``: cells within ``radius`` metres of a column holding a voxel with
-    ``p >= delta`` (where exploitation lives)."""
-    from scipy import ndimage
-
-    promising = (grid.prob >= delta).any(axis=0)
-    if not promising.any():
-        return promising
-    r = radius / grid.grid.resolution
-    return ndimage.distance_transform_edt(~promising) <= r
 
 
 def scorer_params(scorer) -> dict:

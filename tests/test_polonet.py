@@ -351,7 +351,7 @@ def test_datagen_train_eval_end_to_end(tmp_path):
 
 
 def test_beta_sensitivity_of_exact_labels():
-    from runners.eval_polonet import beta_sensitivity
+    from polo.learning.decisions import beta_sensitivity
 
     cost = np.zeros((2, 1, 3))
     masks = np.ones((2, 1, 3), bool)

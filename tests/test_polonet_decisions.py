@@ -53,8 +53,7 @@ def _datagen(**kw):
 
 # -- label sampling ------------------------------------------------------------------------------
 def test_label_cells_are_uniform_draws_plus_cells_near_promising_voxels():
-    from polo.learning.features import navigable_cells
-    from runners.datagen import promising_neighbourhood
+    from polo.learning.features import navigable_cells, promising_neighbourhood
 
     grid = _room()
     near = promising_neighbourhood(grid, 0.05, 1.0)
@@ -228,9 +227,9 @@ def test_eval_writes_metrics_with_median_regret_and_the_polo_r_reference(tmp_pat
 
 
 def test_navigable_cells_read_back_from_the_network_input_match_the_grid():
+    from polo.learning.decisions import navigable_from_input
     from polo.learning.features import navigable_mask, polonet_input
     from polo.testing.grids import synthetic_house_grid
-    from runners.eval_polonet import navigable_from_input
 
     grid, _ = synthetic_house_grid(seed=3, size=64, room=30)
     stored = polonet_input(grid).astype(np.float16)  # as datagen stores it

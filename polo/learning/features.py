@@ -92,3 +92,15 @@ def path_cost_from_center(grid: ScoringGrid, *, min_height: float = 0.1,
     out[valid] = np.asarray(d)[valid] + 0.5 * res  # skfmm measures to the zero contour
     out[cy, cx] = 0.0
     return out
+
+
+def promising_neighbourhood(grid: ScoringGrid, delta: float, radius: float) -> np.ndarray:
+    """bool ``[Y, X]``: cells within ``radius`` metres of a column holding a voxel with
+    ``p >= delta`` (where exploitation lives)."""
+    from scipy import ndimage
+
+    promising = (grid.prob >= delta).any(axis=0)
+    if not promising.any():
+        return promising
+    r = radius / grid.grid.resolution
+    return ndimage.distance_transform_edt(~promising) <= r
