@@ -36,6 +36,15 @@ FIRST_HOUR = [
      ["outputs/eval/agent=polo_r/recordings/val_h20000_e000.rrd"]),
     ("docs/recordings.md", "python run.py agent=fbe recorder=rerun recorder.episodes=5",
      ["outputs/eval/agent=fbe/recordings/val_h20000_e000.rrd"]),
+    ("docs/recordings.md", "python run.py agent=polo_r runner.episodes=3 recorder=rerun",
+     ["outputs/eval/agent=polo_r/recordings/val_h20000_e000.rrd"]),
+    ("docs/recordings.md",
+     "python run.py agent=fbe recorder=rerun recorder.voxels_every=0 recorder.log_detections=false",
+     ["outputs/eval/agent=fbe/recordings/val_h20000_e000.rrd"]),
+    ("docs/search.md",
+     "python run.py agent=polo_r detector=gt runner.split=val runner.episodes=10 runner.trace=true",
+     ["outputs/eval/agent=polo_r,detector=gt,runner.split=val,runner.trace=true/traces/"
+      "val_h20000_e000.json.gz"]),
 ]
 
 
@@ -94,3 +103,30 @@ def test_a_recording_exports_as_the_docs_say(tmp_path):
         assert proc.returncode == 0, proc.stderr[-2000:]
         assert " frames -> " in proc.stdout
     assert rrd.with_suffix(".gif").is_file()  # "-> val_h20000_e001.gif beside it"
+
+
+def test_a_trace_calibrates_as_the_docs_say(tmp_path):
+    run = _documented("docs/search.md", "python run.py agent=polo_r detector=gt runner.split=val "
+                      "runner.episodes=10 runner.trace=true")
+    words = [w for w in shlex.split(run)[2:] if not w.startswith("runner.episodes=")]
+    proc = _run([sys.executable, str(ROOT / "run.py"), *words, "runner.episodes=1"], tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    calib = [c for f, c in _script_lines("docs/search.md") if "trace_calibration.py" in c]
+    assert calib, "docs/search.md no longer shows scripts/trace_calibration.py"
+    words = shlex.split(calib[0])
+    proc = _run([sys.executable, str(ROOT / words[1]), *words[2:]], tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert (tmp_path / words[words.index("--out") + 1]).is_file()
+
+
+def _script_lines(where: str) -> list[tuple[str, str]]:
+    """(file, line) of the ``python scripts/...`` lines of a doc's shell blocks (continuations
+    joined)."""
+    text = (ROOT / where).read_text()
+    out = []
+    for block in re.findall(r"```(?:bash|sh|console)?\n(.*?)```", text, re.S):
+        for line in re.sub(r"\\\n\s*", " ", block).splitlines():
+            line = re.split(r"\s+#", line)[0].strip()
+            if line.startswith("python scripts/"):
+                out.append((where, line))
+    return out

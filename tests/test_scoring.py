@@ -166,9 +166,9 @@ def test_fast_matches_reference_on_agent_like_maps(z, seed):
 def test_polo_2d_matches_reference(case):
     grid, cands, kw = case
     kw = {k: v for k, v in kw.items() if k in ("n_azimuth", "range_m", "delta")}
-    flat = project_to_floor(grid)
     for backend in ("numba", "torch"):
         scorer = polo_2d(backend=backend, **kw)
+        flat = project_to_floor(grid, scorer.floor_is_obstacle)
         ref = reference_sums(flat, cands, scorer.rayset(flat), kw["delta"])
         got = scorer.sums(grid, cands)
         np.testing.assert_allclose(got[0], ref[0], rtol=1e-9, atol=1e-12)
@@ -193,7 +193,7 @@ def test_project_to_floor():
     assert list(project_to_floor(make_grid(s, p), False).state[0, 0]) == [U, O, F, F]
 
 
-def test_polo_2d_floor_option_is_neutral_at_todays_value(tmp_path):
+def test_polo_2d_floor_option_is_neutral_at_the_committed_rows_value(tmp_path):
     from omegaconf import OmegaConf
 
     from polo.provenance import config_hash
@@ -203,12 +203,14 @@ def test_polo_2d_floor_option_is_neutral_at_todays_value(tmp_path):
         return OmegaConf.to_container(compose_config(["agent=polo_2d", *extra], tmp_path),
                                       resolve=True)
 
-    today = cfg()
-    assert today["agent"]["scorer"]["floor_is_obstacle"] is True
-    legacy = {**today, "agent": {**today["agent"], "scorer": {
-        k: v for k, v in today["agent"]["scorer"].items() if k != "floor_is_obstacle"}}}
-    assert config_hash(today) == config_hash(legacy)  # the committed rows keep their hash
-    assert config_hash(cfg("agent.scorer.floor_is_obstacle=false")) != config_hash(today)
+    v9 = cfg("protocol=v9")  # up to v9 the floor was an obstacle: the committed v1-v9 rows
+    assert v9["agent"]["scorer"]["floor_is_obstacle"] is True
+    legacy = {**v9, "agent": {**v9["agent"], "scorer": {
+        k: v for k, v in v9["agent"]["scorer"].items() if k != "floor_is_obstacle"}}}
+    assert config_hash(v9) == config_hash(legacy)  # the committed rows keep their hash
+    v10 = cfg()  # the default from v10: the floor is no obstacle, and that is part of the hash
+    assert v10["agent"]["scorer"]["floor_is_obstacle"] is False
+    assert config_hash(v10) != config_hash(v9)
 
 
 def test_rotation_by_90_degrees_rotates_the_score_map():
