@@ -42,9 +42,8 @@ from polo.provenance import code_version, display_path, strip_cwd
 
 log = logging.getLogger(__name__)
 
-# config keys of the paper's rows -> (row name, paper MAE)
-PAPER_ROWS = {"polonet": ("POLoNet", 0.0117), "wo_skip": ("w/o skip connections", 0.0258),
-              "wo_augment": ("w/o data augmentation", 0.0190)}
+# the keys of the paper mapping (conf/table/polonet_ablation.yaml) the runner reads
+PAPER_KEYS = ("rows",)
 
 
 class EvalPolonetRunner:
@@ -69,9 +68,14 @@ class EvalPolonetRunner:
     def __init__(self, *, data_dir: str, output_dir: str, checkpoints: dict[str, str | None],
                  split: str, betas: list[float], lambdas: list[float], batch_size: int,
                  max_pairs: int | None, device: str, num_threads: int | None, precision: str,
-                 sample_candidates: int, metrics_path: str | None, seed: int,
+                 sample_candidates: int, metrics_path: str | None, seed: int, paper: dict,
                  config: dict | None = None):
         checkpoints = dict(checkpoints or {})
+        rows = dict((paper or {}).get("rows") or {})
+        if any(not isinstance(r, dict) or "name" not in r for r in rows.values()):
+            raise ConfigError("runner.paper.rows", "each row needs a name (and the paper's mae)")
+        # config key -> (row name, paper MAE)
+        self.paper_rows = {k: (str(r["name"]), r.get("mae")) for k, r in rows.items()}
         if not any(checkpoints.values()):
             raise ConfigError("runner.checkpoints", "no row has a checkpoint")
         for b in betas:
@@ -121,7 +125,7 @@ class EvalPolonetRunner:
         rng = np.random.default_rng(self.seed)
         t0 = time.time()
         for key, path in self.checkpoints.items():
-            name, paper = PAPER_ROWS.get(key, (key, None))
+            name, paper = self.paper_rows.get(key, (key, None))
             if not path:
                 rows.append({"model": name, "status": "no checkpoint configured"})
                 continue
@@ -213,14 +217,13 @@ class EvalPolonetRunner:
                     "top1": float((v == 0).mean()) if v.size else None, "pairs": int(v.size)}
         return out
 
-    @staticmethod
-    def summary_metrics(result: dict) -> dict:
+    def summary_metrics(self, result: dict) -> dict:
         """The compact summary (``metrics.json``): pair counts, MAE per row, median regret per
         row and beta (first lambda), for the POLoNet rows and the POLo-R reference."""
         lam = result["lambdas"][0]
         keys = {f"{b:g}": f"beta={b:g},lambda={lam:g}" for b in result["betas"]}
         ok = [r for r in result["rows"] if r.get("status") == "ok"]
-        row_key = {v[0]: k for k, v in PAPER_ROWS.items()}
+        row_key = {v[0]: k for k, v in self.paper_rows.items()}
         out = {"test_pairs": result["pairs"],
                "train_pairs": next((r["train_pairs"] for r in ok if r.get("train_pairs")), None),
                "labelled_cells_per_pair": round(result["labelled_cells_per_pair"], 1),

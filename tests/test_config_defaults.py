@@ -38,7 +38,7 @@ KWARGS = {
 # runner reads. (runner.labels of runner=eval is not here: any key is copied into every record.)
 READ_KEYS = {
     ("runners.datagen.DatagenRunner", "splits"): "runners.datagen.SPLITS",
-    ("runners.eval_polonet.EvalPolonetRunner", "checkpoints"): "runners.eval_polonet.PAPER_ROWS",
+    ("runners.eval_polonet.EvalPolonetRunner", "paper"): "runners.eval_polonet.PAPER_KEYS",
     ("runners.table.TableRunner", "paper"): "polo.metrics.table.PAPER_KEYS",
     ("runners.train_rl.TrainRLRunner", "bc"): "runners.train_rl.BC_KEYS",
 }

@@ -1,6 +1,10 @@
 # POLoNet test-set MAE (paper's ablation rows) + decision regret; writes polonet_eval.{md,json}.
 #   python run.py runner=eval_polonet runner.checkpoints.wo_skip=<noskip run dir>/polonet.pt \
 #     runner.checkpoints.wo_augment=<no-augmentation run dir>/polonet.pt
+defaults:
+  - /table@paper: polonet_ablation   # the paper's Table I rows: conf/table/polonet_ablation.yaml
+  - _self_
+
 _target_: runners.eval_polonet.EvalPolonetRunner
 data_dir: ${hydra:runtime.cwd}/outputs/polonet_data  # datagen output dir (its test/ split is used)
 output_dir: ${hydra:runtime.output_dir}
