@@ -93,7 +93,8 @@ def strip_config(cfg: dict) -> dict:
         for where in (key, f"runner.{key}"):  # runners hold their components' nodes too
             _pop(cfg, where, neutral, check=True)
     cfg.pop("hydra", None)
-    cfg.pop("protocol", None)  # only a source of interpolations: its values count where they land
+    cfg.pop("protocol", None)  # only sources of interpolations: their values count where they land
+    cfg.pop("paths", None)
     return cfg
 
 

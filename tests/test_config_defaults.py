@@ -46,7 +46,7 @@ READ_KEYS = {
 HYDRA_KEYS = {"_target_", "_recursive_", "_convert_", "_partial_", "_args_"}
 # groups of conf/config.yaml's defaults list (chosen with group=option; others with +group=option)
 MAIN_GROUPS = {"sim", "detector", "mapper", "planner", "agent", "recorder", "logger", "runner",
-               "protocol", "experiment"}
+               "protocol", "paths", "experiment"}
 
 
 def _yaml_files() -> list[Path]:

@@ -1,6 +1,6 @@
 # POLoNet data pairs written by runner=datagen (train/, val/, test/ below data_dir).
 _target_: polo.learning.data.PoloNetDataModule
-data_dir: ${hydra:runtime.cwd}/outputs/polonet_data  # the datagen runner.output_dir
+data_dir: ${paths.polonet_data}  # the datagen runner.output_dir
 batch_size: 8
 num_workers: 0          # 0 on a shared 2-core machine; 4-8 per GPU at paper scale
 augment: true           # random 90-degree rotations + flips + translation (false = ablation)

@@ -18,8 +18,10 @@ model:
   max_channels: 256
   depth: 4
 
+paths:
+  polonet_data: ${hydra:runtime.cwd}/outputs/polonet_data_paper
+
 data:
-  data_dir: ${hydra:runtime.cwd}/outputs/polonet_data_paper
   batch_size: 16           # per GPU
   num_workers: 8           # per GPU
   max_shift: 16

@@ -14,7 +14,7 @@ _target_: runners.datagen.DatagenRunner
 sim: ${sim}
 detector: ${detector}
 mapper: ${mapper}
-output_dir: ${hydra:runtime.cwd}/outputs/polonet_data  # shared by all shard jobs; = data.data_dir
+output_dir: ${paths.polonet_data}  # shared by all shard jobs; = data.data_dir
 splits:                    # episodes per split (splits use disjoint houses)
   train: 40
   val: 4

@@ -6,7 +6,7 @@ defaults:
   - _self_
 
 _target_: runners.eval_polonet.EvalPolonetRunner
-data_dir: ${hydra:runtime.cwd}/outputs/polonet_data  # datagen output dir (its test/ split is used)
+data_dir: ${paths.polonet_data}  # datagen output dir (its test/ split is used)
 output_dir: ${hydra:runtime.output_dir}
 split: test
 checkpoints:                                  # row -> polonet-v1 checkpoint (null: row skipped)
