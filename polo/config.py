@@ -14,7 +14,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, ListConfig, OmegaConf
 from omegaconf.errors import InterpolationToMissingValueError, MissingMandatoryValue
 
 from polo.errors import ConfigError, PoloError, RunDirBusy
@@ -303,8 +303,6 @@ def compose_with_runtime(overrides=(), output_dir: str | Path = "outputs/adhoc")
 # -- components from config nodes, picklable for worker processes (runner=train_rl) -----------
 def plain_config(node: Any) -> Any:
     """A Hydra config node as a resolved plain container (picklable for worker processes)."""
-    from omegaconf import ListConfig
-
     if isinstance(node, (DictConfig, ListConfig)):
         return OmegaConf.to_container(node, resolve=True)
     return node

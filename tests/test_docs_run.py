@@ -19,7 +19,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from test_docs_commands import COMMANDS, ROOT
+from test_docs_commands import COMMANDS, ROOT, _blocks
 
 pytestmark = pytest.mark.slow
 
@@ -122,9 +122,8 @@ def test_a_trace_calibrates_as_the_docs_say(tmp_path):
 def _script_lines(where: str) -> list[tuple[str, str]]:
     """(file, line) of the ``python scripts/...`` lines of a doc's shell blocks (continuations
     joined)."""
-    text = (ROOT / where).read_text()
     out = []
-    for block in re.findall(r"```(?:bash|sh|console)?\n(.*?)```", text, re.S):
+    for block in _blocks(ROOT / where):
         for line in re.sub(r"\\\n\s*", " ", block).splitlines():
             line = re.split(r"\s+#", line)[0].strip()
             if line.startswith("python scripts/"):

@@ -88,11 +88,10 @@ def _rows(rb, name: str):
 
 def _buffers(rb, name: str) -> list[np.ndarray]:
     """The byte buffers of an image column, one per row, without Python lists of ints."""
-    col = rb.column(name).combine_chunks() if hasattr(rb.column(name), "combine_chunks") \
-        else rb.column(name)
-    inner = col.flatten()  # one list<uint8> per row (each row holds one buffer)
+    inner = rb.column(name).flatten()  # one list<uint8> per row (each row holds one buffer)
     values = inner.flatten().to_numpy(zero_copy_only=False)
     offsets = np.asarray(inner.offsets)
+    offsets = offsets - offsets[0]  # flatten() starts at the first row's buffer
     return [values[offsets[i]:offsets[i + 1]] for i in range(len(inner))]
 
 
@@ -363,7 +362,8 @@ def export(path: str | Path, out: str | Path | None = None, *, fmt: str | None =
     if out is None:
         out = path.with_name(path.stem + ("_frames" if fmt == "png" else f".{fmt}"))
     out = Path(out)
-    keep = np.flatnonzero((rec.steps >= start) & ((end is None) | (rec.steps <= (end or 0))))
+    last = rec.steps[-1] if end is None else end
+    keep = np.flatnonzero((rec.steps >= start) & (rec.steps <= last))
     keep = keep[::every]
     if not len(keep):
         raise PoloError(f"recording {path}: no step in [{start}, {end}] (it has steps "
