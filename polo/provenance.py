@@ -64,6 +64,7 @@ NEUTRAL_KEYS = {
     "sim.success_cells": "navigable",
     "agent.scorer.elevation_deg": None,
     "agent.scorer.floor_is_obstacle": True,
+    "agent.scorer.column_prob": "max",
     "mapper.checked_for_good": None,
     "mapper.checked_rule": "floor",
     "agent.spent_gain": None,

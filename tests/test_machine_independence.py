@@ -207,7 +207,7 @@ def test_options_at_their_neutral_value_are_not_part_of_a_runs_identity(tmp_path
         for p in parents:
             node = node[p]
         if leaf not in node:  # another agent's option (POLo-2D's scorer: tests/test_scoring.py)
-            assert key == "agent.scorer.floor_is_obstacle", key
+            assert key in ("agent.scorer.floor_is_obstacle", "agent.scorer.column_prob"), key
             continue
         before = node[leaf]
         node[leaf] = "on" if before in (None, False, "none") else None

@@ -193,6 +193,29 @@ def test_project_to_floor():
     assert list(project_to_floor(make_grid(s, p), False).state[0, 0]) == [U, O, F, F]
 
 
+def test_project_to_floor_support_counts_only_where_an_object_can_rest():
+    # one column: a shelf of layers 0-2 (its faces raised to 0.5 by far views), free above it
+    s = np.full((5, 1, 3), F, np.int8)
+    s[0:3, 0, 0] = O
+    p = np.zeros(s.shape)
+    p[0:2, 0, 0] = 0.5  # vertical faces: an occupied voxel above each
+    p[2, 0, 0] = 0.01  # the top surface, checked
+    s[0:5, 0, 1] = O  # a full-height column: its top layer has nothing above in the slab
+    p[4, 0, 1] = 0.3
+    p[0, 0, 1] = 0.9
+    s[:, 0, 2] = U
+    p[:, 0, 2] = 0.02
+    grid = make_grid(s, p)
+    np.testing.assert_allclose(project_to_floor(grid).prob[0, 0], [0.5, 0.9, 0.02])
+    sup = project_to_floor(grid, column_prob="support")
+    np.testing.assert_allclose(sup.prob[0, 0], [0.01, 0.3, 0.02])
+    assert list(sup.state[0, 0]) == list(project_to_floor(grid).state[0, 0])  # occupancy as before
+    with pytest.raises(ValueError, match="column_prob"):
+        project_to_floor(grid, column_prob="mean")
+    with pytest.raises(ConfigError, match="agent.scorer.column_prob"):
+        polo_2d(column_prob="mean")
+
+
 def test_polo_2d_floor_option_is_neutral_at_the_committed_rows_value(tmp_path):
     from omegaconf import OmegaConf
 

@@ -16,6 +16,7 @@ checked_for_good: null         # mapper: m within which a look without a goal de
 checked_rule: floor            # mapper: floor | no_far_raise
 elevation_deg: null            # scorers with a ray set (polo, polo_r, polo_exact, gain): null = all
 polo2d_floor_is_obstacle: true # scorer=polo_2d: the floor's own layer makes a 2D column occupied (false: only what stands on it)
+polo2d_column_prob: max        # scorer=polo_2d: a 2D column's probability, max over the column | support (the voxels an object can rest on)
 planner_resolution: 0.1        # planner: m per planning cell (the mapper's 2D map is 0.05)
 spent_gain: null               # scorer agents: m^2 below which a reached goal is spent (its surroundings no goals)
 fine_clearance: false          # planner: clearance at the map's 5 cm, FMM on the pooled cells

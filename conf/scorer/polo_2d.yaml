@@ -9,3 +9,4 @@ backend: numba        # numba | torch
 device: cpu           # torch device, only for backend=torch
 torch_chunk: 16       # candidates per torch batch
 floor_is_obstacle: ${protocol.polo2d_floor_is_obstacle}  # true: a seen floor blocks the 2D rays (the committed rows); false: only what stands on it
+column_prob: ${protocol.polo2d_column_prob}  # max: over the column (the paper); support: over the voxels an object can rest on

@@ -291,20 +291,39 @@ class PoloScorer:
         return sample_candidates(mask, self.num_candidates, rng)
 
 
-def project_to_floor(grid: ScoringGrid, floor_is_obstacle: bool = True) -> ScoringGrid:
+COLUMN_PROB = ("max", "support")
+
+
+def project_to_floor(
+    grid: ScoringGrid, floor_is_obstacle: bool = True, column_prob: str = "max"
+) -> ScoringGrid:
     """The 2D (one-layer) map of POLo-2D: a column is OCCUPIED if any voxel is, UNKNOWN if all
-    are, else FREE; its probability is the max over the column. With ``floor_is_obstacle=False``
-    the bottom layer (the floor surface the depth camera hits, which the mapper marks occupied)
-    does not make a column occupied: only what stands on the floor does. With it (the behaviour of
-    the committed POLo-2D rows) every column whose floor was seen is occupied, so the 2D rays stop
-    at once inside the explored area (docs/search.md)."""
+    are, else FREE. With ``floor_is_obstacle=False`` the bottom layer (the floor surface the depth
+    camera hits, which the mapper marks occupied) does not make a column occupied: only what
+    stands on the floor does. With it (the behaviour of the committed POLo-2D rows) every column
+    whose floor was seen is occupied, so the 2D rays stop at once inside the explored area
+    (docs/search.md).
+
+    The column's probability (``column_prob``): ``max``, the maximum over the column (the
+    paper's definition); ``support``, the maximum over the voxels an object can rest on: every
+    voxel but an occupied one with an occupied voxel directly above it (the inside and the
+    vertical faces of furniture and walls, which the receptacle evidence of far views raises
+    and a close look seldom reaches: docs/search.md)."""
+    if column_prob not in COLUMN_PROB:
+        raise ValueError(f"column_prob must be one of {COLUMN_PROB}, got {column_prob!r}")
     st = grid.state
-    occ = (st[0 if floor_is_obstacle else 1:] == ScoringGrid.OCCUPIED).any(axis=0)
+    occ3 = st == ScoringGrid.OCCUPIED
+    occ = occ3[0 if floor_is_obstacle else 1:].any(axis=0)
     unk = (st == ScoringGrid.UNKNOWN).all(axis=0)
     state2 = np.full(st.shape[1:], ScoringGrid.FREE, np.int8)
     state2[unk] = ScoringGrid.UNKNOWN
     state2[occ] = ScoringGrid.OCCUPIED
-    prob2 = grid.prob.max(axis=0).astype(np.float32)
+    if column_prob == "max":
+        prob2 = grid.prob.max(axis=0).astype(np.float32)
+    else:
+        covered = np.zeros_like(occ3)
+        covered[:-1] = occ3[:-1] & occ3[1:]  # occupied, with an occupied voxel above
+        prob2 = np.where(covered, np.float32(0.0), grid.prob).max(axis=0).astype(np.float32)
     g = grid.grid
     return ScoringGrid(
         state=state2[None],
@@ -317,7 +336,8 @@ class Polo2DScorer(PoloScorer):
     """POLo-2D: eq. 3 on the floor-plane projection (:func:`project_to_floor`) with a 2D
     panoramic cast (the horizontal rays of the same azimuths on a one-layer grid; distances are
     horizontal). It cannot tell a table from a wall: both block every ray. ``floor_is_obstacle``:
-    whether the floor's own layer makes a column occupied (:func:`project_to_floor`)."""
+    whether the floor's own layer makes a column occupied; ``column_prob``: which voxels of a
+    column give its probability (:func:`project_to_floor`)."""
 
     def __init__(
         self,
@@ -330,8 +350,11 @@ class Polo2DScorer(PoloScorer):
         device: str,
         torch_chunk: int,
         floor_is_obstacle: bool,
+        column_prob: str,
     ) -> None:
         self.floor_is_obstacle = bool(floor_is_obstacle)
+        check_choice("agent.scorer.column_prob", column_prob, COLUMN_PROB)
+        self.column_prob = str(column_prob)
         super().__init__(
             delta=delta,
             range_m=range_m,
@@ -350,5 +373,5 @@ class Polo2DScorer(PoloScorer):
 
     def _prepare(self, grid: ScoringGrid) -> tuple[ScoringGrid, RaySet]:
         _check_grid(grid)
-        flat = project_to_floor(grid, self.floor_is_obstacle)
+        flat = project_to_floor(grid, self.floor_is_obstacle, self.column_prob)
         return flat, self.rayset(flat)
