@@ -229,11 +229,18 @@ def test_polo_2d_floor_option_is_neutral_at_the_committed_rows_value(tmp_path):
     v9 = cfg("protocol=v9")  # up to v9 the floor was an obstacle: the committed v1-v9 rows
     assert v9["agent"]["scorer"]["floor_is_obstacle"] is True
     legacy = {**v9, "agent": {**v9["agent"], "scorer": {
-        k: v for k, v in v9["agent"]["scorer"].items() if k != "floor_is_obstacle"}}}
+        k: v for k, v in v9["agent"]["scorer"].items()
+        if k not in ("floor_is_obstacle", "column_prob")}}}
     assert config_hash(v9) == config_hash(legacy)  # the committed rows keep their hash
-    v10 = cfg()  # the default from v10: the floor is no obstacle, and that is part of the hash
+    v10 = cfg("protocol=v10")  # from v10 the floor is no obstacle, and that is part of the hash
     assert v10["agent"]["scorer"]["floor_is_obstacle"] is False
     assert config_hash(v10) != config_hash(v9)
+    v10_legacy = {**v10, "agent": {**v10["agent"], "scorer": {
+        k: v for k, v in v10["agent"]["scorer"].items() if k != "column_prob"}}}
+    assert config_hash(v10) == config_hash(v10_legacy)  # the committed v10 row keeps its hash
+    v11 = cfg()  # the default from v11: the support surfaces' probability
+    assert v11["agent"]["scorer"]["column_prob"] == "support"
+    assert config_hash(v11) != config_hash(v10)
 
 
 def test_rotation_by_90_degrees_rotates_the_score_map():

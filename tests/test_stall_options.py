@@ -257,6 +257,39 @@ def test_the_ablation_table_pairs_each_arm_with_the_baseline():
     assert "| polonet | gt | passage | 6 | 100.0 | +100.0" in md
 
 
+def test_the_ablation_tool_pairs_against_a_named_baseline_arm(tmp_path, capsys):
+    from polo.results import write_records
+    from polo.tools.stall_ablation import main
+
+    def rec(eid, arm, success):
+        return {"episode_id": eid, "agent": "polo_2d", "detector": "gt", "arm": arm,
+                "success": success, "called_stop": bool(success), "spl": 0.5 * success,
+                "explored_area": 50.0, "path_length": 10.0, "floor_area": 60.0,
+                "explored_curve": list(np.linspace(0, 50, 100))}
+
+    write_records(tmp_path / "episodes_a.jsonl.gz",
+                  [rec(f"e{i}", "floor2d", 0.0) for i in range(4)]
+                  + [rec(f"e{i}", "support2d", 1.0) for i in range(4)])
+    assert main([str(tmp_path), "--baseline", "floor2d"]) == 0
+    md = (tmp_path / "ablation.md").read_text()
+    assert "against the `floor2d` arm" in md
+    assert "| polo_2d | gt | support2d | 4 | 100.0 | +100.0" in md
+    capsys.readouterr()
+    assert main([str(tmp_path)]) == 2  # no arm named baseline: one line naming the arms
+    err = capsys.readouterr().err.strip()
+    assert "'baseline'" in err and "floor2d, support2d" in err and "\n" not in err
+
+
+def test_the_support2d_arm_sets_only_polo_2d_column_probability():
+    from hydra.utils import instantiate
+
+    cfg = compose_config(["experiment=stall_ablation", "protocol=v10", "+arm=support2d",
+                          "agent=polo_2d"])
+    assert cfg.runner.labels.arm == "support2d"
+    assert instantiate(cfg.agent.scorer).column_prob == "support"
+    assert compose_config(["agent=polo_2d", "protocol=v10"]).agent.scorer.column_prob == "max"
+
+
 def test_rejudged_records_follow_the_new_success_rule():
     from polo.metrics.ablation import rejudged
 
@@ -432,20 +465,25 @@ AGENTS = ("random", "oracle", "fbe", "max_coverage", "max_prob", "polo_2d", "pol
           "polonet", "rl")
 
 
-def test_protocol_v10_is_the_default_and_changes_only_polo_2d():
+@pytest.mark.parametrize("old, new, keys", [
+    ("v9", "v10", {"floor_is_obstacle": (True, False)}),
+    ("v10", None, {"column_prob": ("max", "support")}),  # None: the default (v11)
+])
+def test_protocols_v10_and_v11_change_only_polo_2d(old, new, keys):
     from omegaconf import OmegaConf
 
     for agent in AGENTS:
-        v9 = compose_config([f"agent={agent}", "protocol=v9"])
-        v10 = compose_config([f"agent={agent}"])
+        a_cfg = compose_config([f"agent={agent}", f"protocol={old}"])
+        b_cfg = compose_config([f"agent={agent}"] + ([f"protocol={new}"] if new else []))
         for node in ("agent", "mapper", "planner", "detector", "sim"):
-            a, b = (OmegaConf.to_container(c[node], resolve=True) for c in (v9, v10))
+            a, b = (OmegaConf.to_container(c[node], resolve=True) for c in (a_cfg, b_cfg))
             if agent == "polo_2d" and node == "agent":
-                assert a["scorer"].pop("floor_is_obstacle") is True
-                assert b["scorer"].pop("floor_is_obstacle") is False
+                for key, (va, vb) in keys.items():
+                    assert a["scorer"].pop(key) == va and b["scorer"].pop(key) == vb, key
             assert a == b, (agent, node)
     table = compose_config(["experiment=paper_table", "+row=polo_2d"])
     assert table.agent.scorer.floor_is_obstacle is False
+    assert table.agent.scorer.column_prob == "support"
 
 
 def test_protocol_v9_and_the_paper_table():

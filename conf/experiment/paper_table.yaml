@@ -12,12 +12,13 @@
 #   python run.py experiment=paper_table 'runner.shard=range(4)' runner.num_shards=4 ...
 # A subset of rows: python run.py experiment=paper_table '+row=fbe,fbe_gt'
 #
-# The table's search protocol is v10 (conf/protocol/v10.yaml: v9 with POLo-2D's floor fixed; every
-# other row's config is the same under v9), named here so the table keeps it when
+# The table's search protocol is v11 (conf/protocol/v11.yaml: v9 with POLo-2D's floor fixed (v10)
+# and its column probability from the surfaces an object can rest on; every other row's config is
+# the same under v9), named here so the table keeps it when
 # the default moves on; docs/search.md says what each protocol changes. The v1 table's records are
 # in docs/results/test200_v1 (re-run them with `protocol=v1` after `experiment=paper_table`).
 defaults:
-  - override /protocol: v10
+  - override /protocol: v11
   - _self_
 
 hydra:

@@ -75,9 +75,11 @@ def ablation_rows(records: list[dict], baseline: str = "baseline") -> list[dict]
     return rows
 
 
-def ablation_markdown(rows: list[dict], title: str = "Stall ablation") -> str:
+def ablation_markdown(rows: list[dict], title: str = "Stall ablation",
+                      baseline: str = "baseline") -> str:
     lines = [f"# {title}", "",
-             "Each arm against the baseline arm (protocol v1) on the same episodes: success "
+             f"Each arm against the `{baseline}` arm (its protocol: the README beside this "
+             "file) on the same episodes: success "
              "and stalled episodes (a stretch of >= 300 steps gaining < 1 m² explored area), "
              "paired differences with Newcombe 95% intervals and exact McNemar p; E/D is the "
              "ratio of sums (m² per m). Failures (records with goal sightings): the goal never in "

@@ -4,6 +4,7 @@ detector. Writes ``ablation.md`` into the dir (or ``--out``) and prints it.
 
     python scripts/stall_ablation.py multirun/stall_ablation
     python scripts/stall_ablation.py DIR --rejudge v8:v7:navigable   # + arm v7 from v8's runs
+    python scripts/stall_ablation.py DIR --baseline floor2d   # pair against another arm
 
 ``--rejudge FROM:TO:CELLS`` adds arm TO: the records of arm FROM judged with
 ``sim.success_cells=CELLS`` (exact where the arms differ only in that setting: the agent never
@@ -75,6 +76,8 @@ def main(argv: list[str] | None = None) -> int:
                          "(merged with what DIR holds) and the table as DIR/ablation.md")
     ap.add_argument("--rejudge", action="append", default=[], metavar="FROM:TO:CELLS",
                     help="add arm TO: arm FROM's records judged with sim.success_cells=CELLS")
+    ap.add_argument("--baseline", default="baseline", metavar="ARM",
+                    help="the arm every other arm is paired against (default: baseline)")
     ap.add_argument("--no-floor", action="store_true",
                     help="do not fill a missing floor_area from the houses (no stall kinds then)")
     args = ap.parse_args(argv)
@@ -108,12 +111,16 @@ def main(argv: list[str] | None = None) -> int:
         if not args.no_floor:
             records = _with_floor(records)
         args.out = args.out or args.publish / "ablation.md"
-    rows = ablation_rows(records)
+    rows = ablation_rows(records, args.baseline)
+    if rows and not any(r["arm"] == args.baseline for r in rows):
+        print(f"error: {args.sweep_dir}: no records of the baseline arm {args.baseline!r} "
+              f"(arms: {', '.join(sorted({r['arm'] for r in rows}))})", file=sys.stderr)
+        return 2
     if not rows:
         print(f"error: {args.sweep_dir}: no records with an arm (runner.labels.arm)",
               file=sys.stderr)
         return 2
-    md = ablation_markdown(rows)
+    md = ablation_markdown(rows, baseline=args.baseline)
     out = args.out or args.sweep_dir / "ablation.md"
     write_text_atomic(out, md)
     print(md, end="")
