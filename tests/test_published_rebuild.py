@@ -31,7 +31,7 @@ def _commands(pattern: str) -> list[tuple[str, str]]:
 
 
 ABLATIONS = [(r, c) for r, c in _commands(
-    r"python scripts/stall_ablation\.py docs/results/[^\s`]+(?: --baseline \S+)?(?=[\s`])")
+    r"python scripts/stall_ablation\.py docs/results/[^\s`]+(?: --baseline [\w-]+)?(?=[\s`])")
     if "--publish" not in c]
 TABLES = _commands(r"python run\.py runner=table runner\.sweep_dir=docs/results/[^\s`]+"
                    r"(?: runner\.accept_code_change=true)?(?=[\s`])")
@@ -40,7 +40,7 @@ TABLES = _commands(r"python run\.py runner=table runner\.sweep_dir=docs/results/
 def test_the_rebuild_commands_are_found():
     dirs = {c.split()[2] for _, c in ABLATIONS}
     assert {"docs/results/stall_ablation", "docs/results/stall_ablation/floor2d",
-            } <= dirs, dirs
+            "docs/results/stall_ablation/support2d"} <= dirs, dirs
     assert "docs/results/test200" in {c.split("runner.sweep_dir=")[1].split()[0]
                                       for _, c in TABLES}
 
