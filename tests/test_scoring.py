@@ -168,7 +168,7 @@ def test_polo_2d_matches_reference(case):
     kw = {k: v for k, v in kw.items() if k in ("n_azimuth", "range_m", "delta")}
     for backend in ("numba", "torch"):
         scorer = polo_2d(backend=backend, **kw)
-        flat = project_to_floor(grid, scorer.floor_is_obstacle)
+        flat = project_to_floor(grid, scorer.floor_is_obstacle, scorer.column_prob)
         ref = reference_sums(flat, cands, scorer.rayset(flat), kw["delta"])
         got = scorer.sums(grid, cands)
         np.testing.assert_allclose(got[0], ref[0], rtol=1e-9, atol=1e-12)

@@ -334,3 +334,19 @@ def visible_mask(
                 if alive == zero:
                     break
     return out
+
+
+@numba.njit(cache=True)
+def support_column_max(state, prob, occupied):  # pragma: no cover
+    """[y, x] max over z of ``prob`` where the voxel is not ``occupied`` with an ``occupied``
+    voxel directly above it (the voxels an object can rest on, and every non-occupied one);
+    ``prob`` >= 0. The top layer has nothing above it in the grid: it always counts."""
+    nz, ny, nx = state.shape
+    out = prob[nz - 1].astype(np.float32)
+    for z in range(nz - 1):  # layer by layer: contiguous rows, no branch on the state
+        for y in range(ny):
+            for x in range(nx):
+                covered = (state[z, y, x] == occupied) & (state[z + 1, y, x] == occupied)
+                v = np.float32(0.0) if covered else np.float32(prob[z, y, x])
+                out[y, x] = max(out[y, x], v)
+    return out

@@ -20,6 +20,7 @@ from polo.scoring.kernels import (
     column_major,
     inverse_distances,
     padded_layers,
+    support_column_max,
     visibility_sums,
 )
 from polo.scoring.rayset import (
@@ -321,9 +322,7 @@ def project_to_floor(
     if column_prob == "max":
         prob2 = grid.prob.max(axis=0).astype(np.float32)
     else:
-        covered = np.zeros_like(occ3)
-        covered[:-1] = occ3[:-1] & occ3[1:]  # occupied, with an occupied voxel above
-        prob2 = np.where(covered, np.float32(0.0), grid.prob).max(axis=0).astype(np.float32)
+        prob2 = support_column_max(st, grid.prob, np.int8(ScoringGrid.OCCUPIED))
     g = grid.grid
     return ScoringGrid(
         state=state2[None],
