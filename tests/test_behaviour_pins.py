@@ -29,7 +29,7 @@ PINS = {  # protocol v1
         "explored_area": 46.6575, "checked_area": 0.0, "path_length": 6.75},
 }
 
-DEFAULT_PINS = {  # the default protocol (v9), POLoNet's checkpoint polonet_protocol_v6.pt
+DEFAULT_PINS = {  # the default protocol (v11; v9 but for POLo-2D), polonet_protocol_v6.pt
     "fbe": {"steps": 60, "final_pose": [7.489419, 6.40982, -2.741032],
         "explored_area": 44.2275, "checked_area": 0.0, "path_length": 5.837498},
     "polo_r": {"steps": 60, "final_pose": [1.913658, 3.605133, 2.494955],
@@ -38,6 +38,8 @@ DEFAULT_PINS = {  # the default protocol (v9), POLoNet's checkpoint polonet_prot
         "explored_area": 57.1, "checked_area": 0.0, "path_length": 6.248793},
     "max_coverage": {"steps": 60, "final_pose": [2.765531, 0.654723, 0.924159],
         "explored_area": 50.9775, "checked_area": 0.0, "path_length": 5.25},
+    "polo_2d": {"steps": 60, "final_pose": [2.565386, 3.582993, 1.971357],
+        "explored_area": 59.2325, "checked_area": 0.0, "path_length": 5.75},
 }
 
 
