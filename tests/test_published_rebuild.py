@@ -59,8 +59,14 @@ def test_a_published_ablation_rebuilds_from_its_records(tmp_path, readme, comman
         f"{committed.relative_to(ROOT)} is not what `{command}` writes: rebuild it")
 
 
-@pytest.mark.parametrize("readme,command", TABLES,
-                         ids=[c.split("runner.sweep_dir=")[1].split()[0] for _, c in TABLES])
+def _table_case(readme: str, command: str):
+    """Table II itself in the fast suite; the older tables (a subprocess of ~15 s each) slow."""
+    sweep = command.split("runner.sweep_dir=")[1].split()[0]
+    marks = () if sweep == "docs/results/test200" else (pytest.mark.slow,)
+    return pytest.param(readme, command, id=sweep, marks=marks)
+
+
+@pytest.mark.parametrize("readme,command", [_table_case(r, c) for r, c in TABLES])
 def test_a_published_table_rebuilds_from_its_records(tmp_path, readme, command):
     words = command.split()[2:]
     sweep = next(w for w in words if w.startswith("runner.sweep_dir=")).split("=", 1)[1]
