@@ -280,6 +280,18 @@ def test_the_ablation_tool_pairs_against_a_named_baseline_arm(tmp_path, capsys):
     assert "'baseline'" in err and "floor2d, support2d" in err and "\n" not in err
 
 
+def test_the_lambda2d_arm_sets_only_the_decay():
+    from omegaconf import OmegaConf
+
+    base = compose_config(["experiment=stall_ablation", "protocol=v11", "agent=polo_2d"])
+    arm = compose_config(["experiment=stall_ablation", "protocol=v11", "+arm=lambda2d",
+                          "agent=polo_2d"])
+    assert arm.agent.lambda_ == 0.01 and base.agent.lambda_ == 0.1
+    a, b = (OmegaConf.to_container(c.agent, resolve=True) for c in (base, arm))
+    assert {k for k in a if a[k] != b[k]} == {"lambda_"}
+    assert arm.runner.labels.arm == "lambda2d"
+
+
 def test_the_support2d_arm_sets_only_polo_2d_column_probability():
     from hydra.utils import instantiate
 
