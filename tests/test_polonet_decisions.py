@@ -53,12 +53,17 @@ def _datagen(**kw):
 
 # -- label sampling ------------------------------------------------------------------------------
 def test_label_cells_are_uniform_draws_plus_cells_near_promising_voxels():
+    from polo.learning.datagen import PairLabeller
     from polo.learning.features import navigable_cells, promising_neighbourhood
+
+    def labeller(**kw):
+        return PairLabeller(_FakeScorer(), **{"label_stride": 2, "min_labels": 16,
+                                              "promising_radius": 2.0, **kw})
 
     grid = _room()
     near = promising_neighbourhood(grid, 0.05, 1.0)
     assert near[5, 5] and near[5, 14] and not near[5, 16] and not near[30, 30]
-    dg = _datagen(label_cells=20, promising_cells=15, promising_radius=1.0)
+    dg = labeller(label_cells=20, promising_cells=15, promising_radius=1.0)
     cand = dg.label_candidates(grid, np.random.default_rng(0))
     nav = {tuple(c) for c in navigable_cells(grid)}
     assert all(tuple(c) in nav for c in cand)
@@ -68,9 +73,45 @@ def test_label_cells_are_uniform_draws_plus_cells_near_promising_voxels():
     assert 15 <= n_near <= 35 and 20 <= len(cand) <= 35
     again = dg.label_candidates(grid, np.random.default_rng(0))
     assert np.array_equal(cand, again)  # the episode seed fixes the labels
-    lattice = _datagen(label_cells=None, label_stride=4, promising_cells=0).label_candidates(
+    lattice = labeller(label_cells=None, label_stride=4, promising_cells=0).label_candidates(
         grid, np.random.default_rng(0))
     assert len(lattice) == pytest.approx(len(nav) / 16, rel=0.2)
+
+
+def test_pair_collector_snapshots_every_n_steps_and_maps_for_a_map_free_agent():
+    from types import SimpleNamespace as NS
+
+    from polo.learning.datagen import PairCollector, PairLabeller
+    from polo.types import Percept
+
+    class _Mapper:
+        def __init__(self):
+            self.calls = []
+
+        def reset(self, pose, camera, task):
+            self.calls.append(("reset", task.goal_category))
+
+        def update(self, obs, detection):
+            self.calls.append("update")
+
+        def scoring_grid(self, x, y, size):
+            return _room(size)
+
+    labeller = PairLabeller(_FakeScorer(), label_stride=2, label_cells=10, promising_cells=0,
+                            promising_radius=2.0, min_labels=1)
+    ep = NS(episode_id="e1", goal_category="cup", receptacle_category="table", house_seed=7)
+    obs = NS(pose=NS(x=1.0, y=2.0, yaw=0.5))
+    for loop_maps in (True, False):  # the episode loop keeps the map / the hook keeps it
+        mapper = _Mapper()
+        hook = PairCollector(labeller, mapper=mapper, camera=None, snapshot_every=3, size=32,
+                             seed=0)
+        hook.start(ep, NS(name="fbe"), mapper if loop_maps else None)
+        for t in range(7):
+            hook.step(t, Percept(obs=obs, detection=None, maps=None), 0, None)
+        assert [p["step"] for p in hook.pairs] == [0, 3, 6]
+        assert mapper.calls == ([] if loop_maps else [("reset", "cup")] + ["update"] * 7)
+        assert {p["agent"] for p in hook.pairs} == {"fbe"} and hook.end({}) == {}
+        assert all(p["masks"].sum() == 10 and p["house_seed"] == 7 for p in hook.pairs)
 
 
 def test_agent_cycle_weights_the_mix_and_names_must_exist():
