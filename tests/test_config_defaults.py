@@ -31,7 +31,7 @@ KWARGS = {
     "polo.agents.map_agent.ScorerAgent": ["polo.agents.map_agent.MapAgent"],  # super().__init__
     "polo.agents.map_agent.FrontierAgent": ["polo.agents.map_agent.MapAgent"],  # super().__init__
     "runners.train.TrainRunner": ["polo.learning.system.LossParams"],
-    "runners.train_rl.TrainRLRunner": ["polo.rl.env.EnvParams", "runners.train_rl.PPOParams"],
+    "runners.train_rl.TrainRLRunner": ["polo.rl.env.EnvParams", "polo.rl.training.PPOParams"],
 }
 
 # runner parameters that are plain mappings read key by key: (target, parameter) -> the keys the
@@ -40,7 +40,7 @@ READ_KEYS = {
     ("runners.datagen.DatagenRunner", "splits"): "runners.datagen.SPLITS",
     ("runners.eval_polonet.EvalPolonetRunner", "paper"): "runners.eval_polonet.PAPER_KEYS",
     ("runners.table.TableRunner", "paper"): "polo.metrics.table.PAPER_KEYS",
-    ("runners.train_rl.TrainRLRunner", "bc"): "runners.train_rl.BC_KEYS",
+    ("runners.train_rl.TrainRLRunner", "bc"): "polo.rl.training.BC_KEYS",
 }
 
 HYDRA_KEYS = {"_target_", "_recursive_", "_convert_", "_partial_", "_args_"}
