@@ -35,13 +35,10 @@ from typing import Any
 
 from polo.config import env_components, instantiate_node, is_component_config, plain_config
 from polo.errors import ConfigError, build_params
-from polo.rl.checkpoints import BC_CHECKPOINT
-from polo.rl.curves import plot_training_curve
 from polo.rl.env import EnvParams
-from polo.rl.heads import STOP_MASK_LOGIT
 from polo.rl.obs import ObsSpec
 from polo.rl.trainer import RLTrainer
-from polo.rl.training import BC_KEYS, EnvFactory, PPOParams, TrainParams, latest_checkpoint
+from polo.rl.training import PPOParams, TrainParams
 
 
 class TrainRLRunner:
@@ -70,10 +67,11 @@ class TrainRLRunner:
         critic_warmup_steps: first PPO timesteps that train the critic only (actor frozen).
         ppo_stop: "learn" = PPO's rollouts sample STOP like any action and PPO trains it;
             "bc" = STOP cannot be sampled in PPO's rollouts (its logit is pushed down by
-            ``STOP_MASK_LOGIT`` while PPO runs), so PPO fine-tunes how the policy moves under
-            the geodesic-progress reward while the STOP head keeps its cloned weights, which the
-            saved policy and the evaluations use. Why: with ``learn``, wrong STOPs outnumber
-            right ones in the rollouts and PPO learns never to stop (docs/results/rl/).
+            :data:`polo.rl.heads.STOP_MASK_LOGIT` while PPO runs), so PPO fine-tunes how the
+            policy moves under the geodesic-progress reward while the STOP head keeps its cloned
+            weights, which the saved policy and the evaluations use. Why: with ``learn``, wrong
+            STOPs outnumber right ones in the rollouts and PPO learns never to stop
+            (docs/results/rl/).
         stop_threshold: the policy's STOP rule, stored in the policy file and used by its
             evaluations and by ``agent=rl`` (:func:`polo.rl.policy.choose_action`): STOP when
             its probability reaches this value; None = STOP sampled like any action. PPO's
@@ -97,7 +95,7 @@ class TrainRLRunner:
         config: the resolved run config (set by ``run.py``), stored in ``train_config.json``.
         params: the environment's episode pool and reward (every field of
             :class:`polo.rl.env.EnvParams`) and PPO's hyperparameters (every field of
-            :class:`PPOParams`), each checked once by its dataclass.
+            :class:`polo.rl.training.PPOParams`), each checked once by its dataclass.
     """
 
     def __init__(
@@ -181,6 +179,4 @@ class TrainRLRunner:
         return self.trainer.run()
 
 
-__all__ = ["BC_CHECKPOINT", "BC_KEYS", "STOP_MASK_LOGIT", "EnvFactory", "PPOParams",
-           "TrainRLRunner", "env_components", "instantiate_node", "latest_checkpoint",
-           "plot_training_curve"]
+__all__ = ["TrainRLRunner"]
