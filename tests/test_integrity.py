@@ -179,7 +179,8 @@ def test_code_hash_ignores_comments_docstrings_and_modules_no_run_imports(tmp_pa
     # what changes behaviour changes the hash
     changed = edit("conf/protocol/v9.yaml", "approach_reach: 0.9", "approach_reach: 0.95")
     assert changed != base
-    assert edit(agent, "APPROACH_DETOUR = 1.0", "APPROACH_DETOUR = 1.5") not in (base, changed)
+    assert edit("polo/agents/approach.py", "APPROACH_DETOUR = 1.0", "APPROACH_DETOUR = 1.5") \
+        not in (base, changed)
     header = root / "conf" / "arm" / "reach.yaml"
     before = tree_hash(root)
     header.write_text(header.read_text().replace("# @package _global_", "# @package agent"))
