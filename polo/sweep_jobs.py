@@ -99,7 +99,7 @@ def sweep_status(sweep_dir: Path, sweep_id: str | None = None) -> dict:
     this process's, ``$POLO_SWEEP_ID``): its own jobs only (:mod:`polo.sweep_jobs`), so a second
     sweep sharing the dir changes neither list. Without job records (a launcher that does not
     pass the environment on) every run dir of ``sweep_dir`` counts, as it did before."""
-    from polo.metrics.table import find_run_dirs, incomplete_runs
+    from polo.metrics.run_dirs import find_run_dirs, incomplete_runs
 
     runs = find_run_dirs(sweep_dir)
     jobs = jobs_of(sweep_dir, sweep_id or os.environ.get(SWEEP_ID_ENV))

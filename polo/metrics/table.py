@@ -10,275 +10,61 @@ some of them is marked incomplete. Run dirs with an ``error.txt`` are listed as 
 silently dropped. A row whose episodes come from different code (``code_hash``) or inputs is
 refused unless ``accept_code_change``. Paper numbers are shown for test-split rows only. This
 module returns data; :mod:`polo.metrics.report` renders it (with the claims of
-:mod:`polo.metrics.claims`) into ``table.md``, ``table.csv`` and ``curves.png``.
+:mod:`polo.metrics.claims`) into ``table.md``, ``table.csv`` and ``curves.png``. The rows and their
+aggregates are :mod:`polo.metrics.rows`', the reading of run dirs :mod:`polo.metrics.run_dirs`',
+the paper's numbers, names and cells :mod:`polo.metrics.table_cells`'.
 """
 
 from __future__ import annotations
 
 import functools
 import json
-import math
-import re
-import warnings
-from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
-from polo.errors import ConfigError, DataFileError
-from polo.metrics.episode import mean_ci95
-from polo.metrics.paired import PairedDiff, paired_difference, wilson
-from polo.provenance import (
-    digest,
-    input_changes,
-    record_inputs,
-    record_precision,
-    strip_config,
+from polo.errors import ConfigError
+from polo.metrics.paired import PairedDiff
+from polo.metrics.rows import (
+    ANY_BETA,
+    AUTHORS,
+    COLUMNS,
+    GT_DETECTOR,
+    HABITAT_COLUMNS,
+    NOISY_DETECTOR,
+    RATIOS,
+    Row,
+    RowKey,
+    Table,
+    _beta,
+    _fmt_beta,
+    matches,
 )
-from polo.results import read_episodes
-
-# (record key, column title, scale, decimals): the paper's columns
-COLUMNS = (
-    ("success", "Success (%)", 100.0, 1),
-    ("spl", "SPL", 1.0, 3),
-    ("e_d", "E/D", 1.0, 2),
-    ("cp_d", "CP/D", 1.0, 3),
+from polo.metrics.run_dirs import RunDir, find_run_dirs, incomplete_runs
+from polo.metrics.table_cells import (
+    AUTHORS_HEAD,
+    _agent_name,
+    _fmt,
+    _spec,
+    _table,
+    authors_cells,
+    display_name,
+    paper_entry,
+    paper_lookup,
+    paper_numbers,
+    row_name,
+    spec_name,
+    success_wilson,
 )
-# Habitat's other ObjectNav measures, per-episode means (records older than them show n/a)
-HABITAT_COLUMNS = (
-    ("softspl", "SoftSPL", 1.0, 3),
-    ("distance_to_goal", "Distance to goal (m)", 1.0, 2),
-)
-GT_DETECTOR = "gt"
-# E/D and CP/D as the authors' code computes them: total area over total path length
-RATIOS = {"e_d": "explored_area", "cp_d": "checked_area"}
-# (record key, column title): the paper's columns aggregated as the authors do (Row.authors)
-AUTHORS = (
-    ("success", "Success (%) [Wilson 95%]"),
-    ("spl", "SPL"),
-    ("e_d", "E/D (Σ/Σ)"),
-    ("cp_d", "CP/D (Σ/Σ)"),
-)
+from polo.provenance import digest, record_inputs, record_precision
 
-RowKey = tuple[str, "float | None", str, str]  # (agent, beta, detector, split)
-
-
-def _beta(value) -> float | None:
-    if value is None:
-        return None
-    try:
-        b = float(value)
-    except (TypeError, ValueError):
-        return None
-    return None if math.isnan(b) else b
-
-
-@dataclass
-class RunDir:
-    """One job's directory as found in the sweep."""
-
-    path: Path
-    records: list[dict] = field(default_factory=list)
-    corrupt_lines: list[int] = field(default_factory=list)
-    error: str | None = None  # last line of error.txt (or why the results file is unreadable)
-    config: dict | None = None  # flattened run_config.json without the shard keys (None: absent)
-    requested: list[str] | None = None  # episode ids of the latest request (None: unknown)
-
-    @property
-    def missing(self) -> list[str]:
-        """Requested episodes without a record."""
-        have = {r.get("episode_id") for r in self.records}
-        return [e for e in (self.requested or []) if e not in have]
-
-
-@dataclass
-class Row:
-    """One table row: every unique episode of one (agent, beta, detector, split)."""
-
-    agent: str
-    beta: float | None
-    detector: str
-    split: str
-    episodes: list[dict] = field(default_factory=list)
-    run_dirs: list[str] = field(default_factory=list)
-    duplicates: int = 0
-    failed: bool = False  # some run dir of this row has an error.txt
-    variant: str = ""  # hash of the run config beyond the key ("" = unknown)
-    label: str = ""  # the config keys that set this row apart from rows of the same key
-    config: dict = field(default_factory=dict)
-    missing: int = 0  # requested episodes not recorded (incomplete runs)
-    not_requested: int = 0  # recorded episodes outside the latest request (not counted)
-    code_hashes: set = field(default_factory=set)
-    inputs: dict = field(default_factory=dict)  # canonical JSON of record_inputs -> episodes
-
-    @property
-    def input_changes(self) -> list[str]:
-        """What differs between the inputs this row's episodes were run with (loaded files,
-        package versions, render backend, precision; :func:`polo.provenance.input_changes`)."""
-        runs = [json.loads(k) for k in self.inputs]
-        return sorted({c for a in runs for b in runs for c in input_changes(a, b)})
-
-    @property
-    def key(self) -> RowKey:
-        return (self.agent, self.beta, self.detector, self.split)
-
-    @property
-    def status(self) -> str:
-        if self.failed:
-            return "failed"
-        if self.missing:
-            return f"incomplete ({len(self.episodes)} of {len(self.episodes) + self.missing})"
-        return "ok"
-
-    def metric(self, key: str, scale: float = 1.0) -> tuple[float, float]:
-        m, h = mean_ci95([float(r[key]) for r in self.episodes if r.get(key) is not None])
-        return m * scale, h * scale
-
-    @property
-    def successes(self) -> int:
-        return int(round(sum(float(e.get("success") or 0) for e in self.episodes)))
-
-    def wilson(self) -> tuple[float, float]:
-        """Wilson 95% interval of the success rate (fractions)."""
-        return wilson(self.successes, len(self.episodes))
-
-    def versus(self, other: Row) -> PairedDiff:
-        """This row's success minus ``other``'s on the episodes both ran (paired)."""
-        return paired_difference(*({r["episode_id"]: float(r["success"]) for r in row.episodes}
-                                   for row in (self, other)))
-
-    def authors(self, key: str) -> float:
-        """A column aggregated as the paper's authors do (:data:`AUTHORS`): success as a
-        fraction, SPL over all episodes, E/D and CP/D as ratios of sums."""
-        if key in RATIOS:
-            return self.ratio(RATIOS[key])
-        return self.metric(key)[0]
-
-    def ratio(self, key: str, per: str = "path_length") -> float:
-        """Sum of ``key`` over the episodes that have both, over the sum of ``per``."""
-        pairs = [(float(e[key]), float(e[per])) for e in self.episodes
-                 if e.get(key) is not None and e.get(per) is not None]
-        den = sum(b for _, b in pairs)
-        return sum(a for a, _ in pairs) / den if den > 0 else math.nan
-
-    def curve(self, key: str) -> np.ndarray:
-        """Mean per-step curve over episodes; an episode that ended early holds its last value."""
-        curves = [np.asarray(r[key], dtype=float) for r in self.episodes if r.get(key)]
-        if not curves:
-            return np.zeros(0)
-        n = max(len(c) for c in curves)
-        padded = np.stack([np.pad(c, (0, n - len(c)), mode="edge") for c in curves])
-        return padded.mean(axis=0)
-
-
-@dataclass
-class Table:
-    rows: list[Row]
-    failed: list[RunDir]
-    corrupt: list[RunDir]
-    sweep_dir: Path
-
-    def row(self, agent: str, beta: float | None, detector: str, split: str | None = None):
-        for r in self.rows:
-            if (r.agent, r.beta, r.detector) == (agent, _beta(beta), detector) and (
-                split is None or r.split == split
-            ):
-                return r
-        return None
-
-    def find(self, spec: dict, split: str) -> Row | None:
-        """The row of ``split`` with the paper's settings that ``spec`` names (:func:`matches`)."""
-        return next((r for r in self.rows if r.split == split and matches(r, spec)), None)
-
-
-# -- reading -------------------------------------------------------------------------------------
-_EXC_LINE = re.compile(r"^[\w.]+(Error|Exception|Interrupt|Exit)\b")
-
-
-def _error_line(path: Path) -> str:
-    """The innermost exception line of a traceback (Hydra appends context after it)."""
-    lines = [ln.strip() for ln in path.read_text(errors="replace").splitlines() if ln.strip()]
-    if not lines:
-        return "error.txt is empty"
-    line = next((ln for ln in reversed(lines) if _EXC_LINE.match(ln)), lines[-1])
-    return line if len(line) <= 300 else line[:297] + "..."
-
-
-def _read_archives(sweep_dir: Path) -> list[RunDir]:
-    """Committed, compressed records (``episodes*.jsonl.gz``): one run each, read as they are (no
-    run config or request beside them; rows are told apart by the records' ``config_hash``)."""
-    from polo.errors import DataFileError
-    from polo.results import check_episodes, read_records
-
-    out = []
-    for gz in sorted(sweep_dir.rglob("episodes*.jsonl.gz")):
-        run = RunDir(path=gz.with_name(gz.name.removesuffix(".jsonl.gz")))
-        try:
-            run.records = check_episodes(read_records(gz), gz.name)
-        except DataFileError as exc:
-            run.error = f"{gz.name}: unreadable ({str(exc).split(': ', 1)[-1]})"
-        out.append(run)
-    return out
-
-
-def find_run_dirs(sweep_dir: Path, exclude: Path | None = None) -> list[RunDir]:
-    """Every directory under ``sweep_dir`` with an episodes.jsonl or an error.txt, plus every
-    compressed record file ``episodes*.jsonl.gz`` (published results)."""
-    dirs = {p.parent for name in ("episodes.jsonl", "error.txt") for p in sweep_dir.rglob(name)}
-    out = []
-    for d in sorted(dirs):
-        rel = d.relative_to(sweep_dir)
-        if any(part.startswith(".") for part in rel.parts):  # .submitit, .hydra
-            continue
-        if exclude is not None and d == exclude:
-            continue
-        run = RunDir(path=d)
-        err, summary = d / "error.txt", d / "summary.json"
-        # an error.txt older than summary.json is from an attempt that a re-run then completed
-        if err.exists() and not (summary.exists()
-                                 and summary.stat().st_mtime >= err.stat().st_mtime):
-            run.error = _error_line(err)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # corrupt trailing lines are reported in the table
-            try:
-                run.records, run.corrupt_lines = read_episodes(d / "episodes.jsonl")
-            except DataFileError as exc:
-                run.error = run.error or str(exc)
-        run.config = _run_config(d)
-        try:
-            run.requested = [str(e) for e in
-                             json.loads((d / "run_request.json").read_text())["episode_ids"]]
-        except (OSError, ValueError, KeyError, TypeError):
-            run.requested = None
-        out.append(run)
-    return out + _read_archives(sweep_dir)
-
-
-# keys that differ between the shards of one row, or that never change a result
-_SHARD_KEYS = ("runner.shard", "runner.num_shards", "runner.labels.beta")
-
-
-def _flatten(node, prefix: str = "") -> dict:
-    if isinstance(node, dict):
-        out = {}
-        for k, v in node.items():
-            out.update(_flatten(v, f"{prefix}{k}."))
-        return out
-    return {prefix[:-1]: json.dumps(node, sort_keys=True) if isinstance(node, list) else node}
-
-
-def _run_config(run_dir: Path) -> dict | None:
-    try:
-        cfg = json.loads((run_dir / "run_config.json").read_text())
-    except (OSError, ValueError):
-        return None
-    flat = _flatten(strip_config(cfg))
-    return {k: v for k, v in flat.items() if k not in _SHARD_KEYS}
-
-
-def incomplete_runs(runs: list[RunDir]) -> list[RunDir]:
-    """Runs (without an error) that recorded only part of their latest request."""
-    return [r for r in runs if r.error is None and r.missing]
+# the table's names, with those defined by the modules above that its readers import from here
+__all__ = [
+    "ANY_BETA", "AUTHORS", "AUTHORS_HEAD", "COLUMNS", "DEFAULT_REFERENCE", "GT_DETECTOR",
+    "HABITAT_COLUMNS", "NOISY_DETECTOR", "PAPER_KEYS", "RATIOS", "Row", "RowKey", "RunDir",
+    "Table", "_agent_name", "_fmt", "_fmt_beta", "_spec", "_table", "authors_cells",
+    "build_table", "detector_gaps", "display_name", "find_run_dirs", "incomplete_runs",
+    "matches", "order_rows", "paired_rows", "paper_entry", "paper_lookup", "paper_numbers",
+    "row_name", "spec_name", "success_wilson", "uses_beta",
+]
 
 
 def _row_split(run: RunDir, record: dict) -> str:
@@ -474,89 +260,6 @@ def order_rows(rows: list[Row], order: list[str] | None) -> list[Row]:
 # the keys of the paper mapping (conf/table/paper.yaml) that the table reads
 PAPER_KEYS = ("names", "legacy_beta_free", "order", "rows", "paired_reference", "paired_pairs",
               "claims")
-NOISY_DETECTOR = "detic_like"  # the detector a row spec means when it names none
-ANY_BETA = "any"  # a row spec's beta that matches every beta (the tuned row's comes from a study)
-
-
-def matches(row: Row, spec: dict) -> bool:
-    """Whether ``row`` is the row a spec ``{agent, beta, detector}`` names: beta absent or null
-    for agents without one, ``any`` for a row whose beta is not known in advance (a tuned row),
-    detector absent for the noisy (DETIC-like) one; a row with other settings than the paper's (a
-    variant label) matches no spec."""
-    beta = spec.get("beta")
-    return (row.agent == spec.get("agent")
-            and (row.beta is not None if beta == ANY_BETA else row.beta == _beta(beta))
-            and row.detector == spec.get("detector", NOISY_DETECTOR) and not row.label)
-
-
-def paper_entry(paper: dict | None, spec: dict) -> dict:
-    """The entry of the paper's ``rows`` with the agent, beta and detector of ``spec`` ({} if
-    none)."""
-    for p in (paper or {}).get("rows", []) or []:
-        if (p.get("agent") == spec.get("agent") and _beta(p.get("beta")) == _beta(spec.get("beta"))
-                and p.get("detector", NOISY_DETECTOR) == spec.get("detector", NOISY_DETECTOR)):
-            return p
-    return {}
-
-
-def paper_numbers(paper: dict | None, spec: dict) -> dict:
-    """The paper's numbers for a row spec: ``{metric: value}``; unknown metrics are absent."""
-    return {k: float(v) for k, v in paper_entry(paper, spec).items()
-            if k in dict.fromkeys(c[0] for c in COLUMNS) and v is not None}
-
-
-def _spec(row: Row) -> dict:
-    return {"agent": row.agent, "beta": row.beta, "detector": row.detector}
-
-
-def paper_lookup(paper: dict | None, row: Row) -> dict:
-    """The paper's numbers for a row: ``{metric: value}``; unknown metrics are absent. Only a
-    test-split row with the paper's settings (no variant label) is compared with the paper."""
-    if row.split != "test" or row.label:
-        return {}
-    return paper_numbers(paper, _spec(row))
-
-
-def display_name(paper: dict | None, agent: str) -> str:
-    return str(((paper or {}).get("names") or {}).get(agent, agent))
-
-
-def spec_name(paper: dict | None, spec: dict) -> str:
-    """``POLoNet β=5``, ``FBE (gt)``: a row spec's name (the noisy detector is not named)."""
-    beta = _beta(spec.get("beta"))
-    det = spec.get("detector", NOISY_DETECTOR)
-    return (display_name(paper, str(spec.get("agent")))
-            + ("" if beta is None else f" β={_fmt_beta(beta)}")
-            + ("" if det == NOISY_DETECTOR else f" ({det})"))
-
-
-# -- formatting ----------------------------------------------------------------------------------
-def _fmt(m: float, h: float, decimals: int) -> str:
-    if math.isnan(m):
-        return "n/a"
-    if math.isnan(h):
-        return f"{m:.{decimals}f}"
-    return f"{m:.{decimals}f} ± {h:.{decimals}f}"
-
-
-def _fmt_paper(v: float | None, decimals: int) -> str:
-    """A paper number with at least the column's decimals and as many as the paper prints."""
-    if v is None:
-        return "n/a"
-    s = f"{v:.{decimals}f}"
-    return s if float(s) == v else f"{v:g}"
-
-
-def _fmt_beta(b: float | None) -> str:
-    """A beta as a reader wants it: 1, 3, 5, or 0.508 for a tuned one (the CSV keeps it all)."""
-    return "-" if b is None else f"{b:.3g}"
-
-
-def success_wilson(row: Row) -> str:
-    """``52.5 [45.6, 59.3]``: success (%) with its Wilson 95% interval."""
-    lo, hi = row.wilson()
-    return "n/a" if not row.episodes else (f"{100 * row.successes / len(row.episodes):.1f} "
-                                           f"[{100 * lo:.1f}, {100 * hi:.1f}]")
 
 
 def detector_gaps(table: Table, paper: dict | None = None) -> list[dict]:
@@ -608,35 +311,3 @@ def paired_rows(table: Table, paper: dict | None = None,
         if d.n:
             out.append((a, b, d))
     return out
-
-
-def _agent_name(paper: dict | None, r: Row) -> str:
-    """Display name of a row's agent, with the label of what sets the row apart (if any)."""
-    return display_name(paper, r.agent) + (f" [{r.label}]" if r.label else "")
-
-
-def row_name(paper: dict | None, r: Row) -> str:
-    """``POLoNet β=5 (gt) [agent.lambda_=0.2]``: a row's name in the pair and claim lists."""
-    return spec_name(paper, _spec(r)) + (f" [{r.label}]" if r.label else "")
-
-
-def _table(head: list[str], body: list[list[str]]) -> list[str]:
-    return (["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-            + ["| " + " | ".join(cells) + " |" for cells in body])
-
-
-AUTHORS_HEAD = [t for (_, title), c in zip(AUTHORS, COLUMNS, strict=True)
-                for t in (title, f"Paper {c[1]}")]
-
-
-def authors_cells(row: Row | None, paper_nums: dict) -> list[str]:
-    """Cells under :data:`AUTHORS_HEAD`: each aggregate as the authors compute it (n/a for an
-    absent row), then the paper's number."""
-    cells = []
-    for (key, _), (_, _, _, d) in zip(AUTHORS, COLUMNS, strict=True):
-        if row is None:
-            ours = "n/a"
-        else:
-            ours = success_wilson(row) if key == "success" else _fmt(row.authors(key), math.nan, d)
-        cells += [ours, _fmt_paper(paper_nums.get(key), d)]
-    return cells
