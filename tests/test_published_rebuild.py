@@ -31,7 +31,7 @@ def _commands(pattern: str) -> list[tuple[str, str]]:
 
 
 ABLATIONS = [(r, c) for r, c in _commands(
-    r"python scripts/stall_ablation\.py docs/results/[^\s`]+(?: --baseline [\w-]+)?(?=[\s`])")
+    r"python scripts/stall_ablation\.py docs/results/[^\s`]+(?: --baseline [\w,-]+)?(?=[\s`])")
     if "--publish" not in c]
 TABLES = _commands(r"python run\.py runner=table runner\.sweep_dir=docs/results/[^\s`]+"
                    r"(?: runner\.accept_code_change=true)?(?=[\s`])")

@@ -275,6 +275,18 @@ def test_the_ablation_tool_pairs_against_a_named_baseline_arm(tmp_path, capsys):
     assert "against the `floor2d` arm" in md
     assert "| polo_2d | gt | support2d | 4 | 100.0 | +100.0" in md
     capsys.readouterr()
+    # one baseline per agent: a group pairs against the first listed arm it ran
+    write_records(tmp_path / "episodes_b.jsonl.gz",
+                  [{**rec(f"e{i}", "v9", 1.0), "agent": "polo_r"} for i in range(4)]
+                  + [{**rec(f"e{i}", "lambda001", float(i < 2)), "agent": "polo_r"}
+                     for i in range(4)])
+    assert main([str(tmp_path), "--baseline", "floor2d,v9"]) == 0
+    md = (tmp_path / "ablation.md").read_text()
+    assert "against the `floor2d` / `v9` arm" in md
+    assert "| polo_2d | gt | support2d | 4 | 100.0 | +100.0" in md
+    assert "| polo_r | gt | lambda001 | 4 | 50.0 | -50.0" in md
+    (tmp_path / "episodes_b.jsonl.gz").unlink()
+    capsys.readouterr()
     assert main([str(tmp_path)]) == 2  # no arm named baseline: one line naming the arms
     err = capsys.readouterr().err.strip()
     assert "'baseline'" in err and "floor2d, support2d" in err and "\n" not in err

@@ -42,10 +42,15 @@ def _arm_key(arm: str):
 
 
 def ablation_rows(records: list[dict], baseline: str = "baseline") -> list[dict]:
-    """One dict per (agent, detector, arm), on the episodes every arm of its group ran."""
+    """One dict per (agent, detector, arm), on the episodes every arm of its group ran.
+    ``baseline`` names the arm the others are paired against; a comma-separated list names one
+    per group (the first of them the group ran: e.g. ``v9,net6_v9`` when POLo-R's and POLoNet's
+    baseline arms carry different labels)."""
+    names = baseline_arms(baseline)
     rows = []
     for (agent, det), arms in sorted(_group(records).items()):
         common = set.intersection(*(set(a) for a in arms.values()))
+        baseline = next((n for n in names if n in arms), names[0])
         base = arms.get(baseline)
         for arm in sorted(arms, key=_arm_key):
             recs = [arms[arm][e] for e in sorted(common)]
@@ -75,10 +80,16 @@ def ablation_rows(records: list[dict], baseline: str = "baseline") -> list[dict]
     return rows
 
 
+def baseline_arms(baseline: str) -> list[str]:
+    """The arm names of a ``baseline`` argument (one, or a comma-separated list)."""
+    return [n.strip() for n in baseline.split(",") if n.strip()] or ["baseline"]
+
+
 def ablation_markdown(rows: list[dict], title: str = "Stall ablation",
                       baseline: str = "baseline") -> str:
+    named = " / ".join(f"`{n}`" for n in baseline_arms(baseline))
     lines = [f"# {title}", "",
-             f"Each arm against the `{baseline}` arm (its protocol: the README beside this "
+             f"Each arm against the {named} arm (its protocol: the README beside this "
              "file) on the same episodes: success "
              "and stalled episodes (a stretch of >= 300 steps gaining < 1 m² explored area), "
              "paired differences with Newcombe 95% intervals and exact McNemar p; E/D is the "

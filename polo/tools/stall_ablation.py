@@ -65,7 +65,7 @@ def _rejudge(records: list[dict], spec: str) -> list[dict]:
 
 def main(argv: list[str] | None = None) -> int:
     from polo.errors import PoloError
-    from polo.metrics.ablation import ablation_markdown, ablation_rows
+    from polo.metrics.ablation import ablation_markdown, ablation_rows, baseline_arms
     from polo.results import read_jsonl, read_records, write_text_atomic
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -77,7 +77,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--rejudge", action="append", default=[], metavar="FROM:TO:CELLS",
                     help="add arm TO: arm FROM's records judged with sim.success_cells=CELLS")
     ap.add_argument("--baseline", default="baseline", metavar="ARM",
-                    help="the arm every other arm is paired against (default: baseline)")
+                    help="the arm every other arm is paired against (default: baseline); a "
+                         "comma-separated list names one per agent and detector (the first "
+                         "of them each ran)")
     ap.add_argument("--no-floor", action="store_true",
                     help="do not fill a missing floor_area from the houses (no stall kinds then)")
     args = ap.parse_args(argv)
@@ -112,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
             records = _with_floor(records)
         args.out = args.out or args.publish / "ablation.md"
     rows = ablation_rows(records, args.baseline)
-    if rows and not any(r["arm"] == args.baseline for r in rows):
+    if rows and not any(r["arm"] in baseline_arms(args.baseline) for r in rows):
         print(f"error: {args.sweep_dir}: no records of the baseline arm {args.baseline!r} "
               f"(arms: {', '.join(sorted({r['arm'] for r in rows}))})", file=sys.stderr)
         return 2
