@@ -279,7 +279,7 @@ def test_full_or_read_only_disk_is_one_line_and_keeps_what_was_written(tmp_path,
     def fail(*_a, **_k):
         raise OSError(code, os.strerror(code))
 
-    monkeypatch.setattr("runners.eval.append_jsonl", fail)
+    monkeypatch.setattr("polo.rundir.append_jsonl", fail)
     with pytest.raises(PoloError, match=says):
         _runner(run_dir, "runner.episodes=2").run()
     assert (run_dir / "episodes.jsonl").read_bytes() == before
