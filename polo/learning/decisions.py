@@ -1,7 +1,7 @@
 """POLoNet's decisions measured on labelled pairs (``runner=eval_polonet``), in NumPy: the regret
-of the goal a predicted score map picks, the exact POLo decisions' sensitivity to beta, and the
-navigable cells of a stored input. The training loss's batched torch form of the same regret is
-:func:`polo.learning.system.decision_terms`."""
+of the goal a predicted score map picks (per pair and over a split), the exact POLo decisions'
+sensitivity to beta, and the navigable cells of a stored input. The training loss's batched torch
+form of the same regret is :func:`polo.learning.system.decision_terms`."""
 
 from __future__ import annotations
 
@@ -19,10 +19,7 @@ def beta_sensitivity(labels: np.ndarray, masks: np.ndarray, cost: np.ndarray,
     for lam in lambdas:
         for beta in betas[1:]:
             flips, regs, has, share = [], [], [], []
-            for i in range(len(labels)):
-                sel = masks[i] & np.isfinite(cost[i])
-                if sel.sum() < 2:
-                    continue
+            for i, sel in _decidable(masks, cost):
                 e, x, d = labels[i, 0][sel], labels[i, 1][sel], cost[i][sel]
                 decay = np.exp(-lam * d)
                 best = int(np.argmax((e + beta * x) * decay))
@@ -41,6 +38,35 @@ def beta_sensitivity(labels: np.ndarray, masks: np.ndarray, cost: np.ndarray,
                 "changed_given_exploitation": float(f[h].mean()) if h.any() else None,
                 "exploit_share_given_exploitation": float(sh[h].mean()) if h.any() else None}
     return out
+
+
+def regret_stats(exact: np.ndarray, pred: np.ndarray, masks: np.ndarray, cost: np.ndarray,
+                 betas: list[float], lambdas: list[float]) -> dict:
+    """Per ``beta=b,lambda=l``: the mean, median and top-1 share (regret 0) of :func:`regret` of
+    the predicted sums ``pred`` against the exact ``exact`` (both ``[n, 2, Y, X]``) over the
+    pairs with two or more labelled reachable cells, and how many pairs count."""
+    out = {}
+    for lam in lambdas:
+        for beta in betas:
+            vals = []
+            for i, sel in _decidable(masks, cost):
+                vals.append(regret(exact[i, 0][sel], exact[i, 1][sel], pred[i, 0][sel],
+                                   pred[i, 1][sel], cost[i][sel], beta, lam))
+            v = np.asarray(vals, dtype=float)
+            v = v[np.isfinite(v)]
+            out[f"beta={beta:g},lambda={lam:g}"] = {
+                "mean": float(v.mean()) if v.size else None,
+                "median": float(np.median(v)) if v.size else None,
+                "top1": float((v == 0).mean()) if v.size else None, "pairs": int(v.size)}
+    return out
+
+
+def _decidable(masks: np.ndarray, cost: np.ndarray):
+    """(pair index, its labelled reachable cells) of the pairs with a choice (two such cells)."""
+    for i in range(len(masks)):
+        sel = masks[i] & np.isfinite(cost[i])
+        if sel.sum() >= 2:
+            yield i, sel
 
 
 def regret(explore: np.ndarray, exploit: np.ndarray, pred_e: np.ndarray, pred_x: np.ndarray,
