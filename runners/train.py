@@ -17,53 +17,21 @@ from dataclasses import asdict
 from pathlib import Path
 
 import torch
-from lightning.pytorch.callbacks import Callback
 
 from polo.errors import ConfigError, build_params, check_choice, check_int, check_range
-from polo.learning.checkpoint import load_checkpoint, save_checkpoint
 from polo.learning.precision import lightning_precision
 from polo.learning.system import LossParams, PoloNetSystem
-from polo.provenance import code_version, display_path, strip_cwd
+from polo.learning.training import (
+    EpochExport,
+    export,
+    fit_metrics,
+    load_initial_weights,
+    total_steps,
+    train_logger,
+)
+from polo.provenance import display_path, strip_cwd
 
 log = logging.getLogger(__name__)
-
-
-def lightning_logger(logger, output_dir: Path):
-    """The Lightning logger: the project's (wandb offline) when ``logger`` is set and
-    ``polo.loggers.lightning_logger`` exists, else a CSVLogger in the run dir."""
-    from lightning.pytorch.loggers import CSVLogger
-
-    if logger is not None:
-        try:
-            from polo.loggers import lightning_logger as make
-        except ImportError:
-            make = None
-        keys = ("project", "mode", "tags", "silent", "system_stats")  # the logger=wandb settings
-        if make is not None and all(hasattr(logger, k) for k in keys):
-            kw = {k: getattr(logger, k) for k in keys}
-            return make(str(output_dir), job_type="train", name=output_dir.name[:120], **kw)
-    return CSVLogger(str(output_dir), name="lightning_logs")
-
-
-class _EpochExport(Callback):
-    """Export the weights at the end of every validation epoch (rank 0) with its val metrics."""
-
-    def __init__(self, out_dir: Path, model_kwargs: dict, label_scale, by_step: bool = False):
-        self.out_dir, self.model_kwargs, self.label_scale = out_dir, model_kwargs, label_scale
-        self.by_step = by_step  # step-NNNNNN.pt (validation every n steps) instead of epoch-NNN.pt
-
-    def on_validation_end(self, trainer, pl_module):
-        if trainer.sanity_checking or not trainer.is_global_zero:
-            return
-        metrics = {k: float(v) for k, v in trainer.callback_metrics.items()
-                   if k.startswith("val/")}
-        name = (f"step-{trainer.global_step:06d}.pt" if self.by_step
-                else f"epoch-{trainer.current_epoch:03d}.pt")
-        save_checkpoint(self.out_dir / name,
-                        net=pl_module.net, model_kwargs=self.model_kwargs,
-                        label_scale=self.label_scale, metrics=metrics,
-                        info={"epoch": int(trainer.current_epoch),
-                              "global_step": int(trainer.global_step)})
 
 
 class TrainRunner:
@@ -162,13 +130,6 @@ class TrainRunner:
         self.seed = seed
         self.config = config or {}
 
-    def _total_steps(self) -> int:
-        per_epoch = -(-len(self.data.splits["train"]) // self.data.batch_size)
-        world = 1 if self.devices in ("auto", -1) else int(self.devices) * int(self.num_nodes)
-        per_epoch = -(-per_epoch // max(1, world))
-        total = per_epoch * self.max_epochs
-        return min(total, self.max_steps) if self.max_steps > 0 else total
-
     def run(self) -> dict:
         import lightning as L
         from lightning.pytorch.callbacks import LearningRateMonitor, ModelCheckpoint
@@ -181,25 +142,23 @@ class TrainRunner:
         system = PoloNetSystem(net=self.net, model_kwargs=self.model_kwargs,
                                label_scale=self.data.label_scale, lr=self.lr,
                                weight_decay=self.weight_decay, warmup_steps=self.warmup_steps,
-                               total_steps=self._total_steps(), **asdict(self.loss))
+                               total_steps=total_steps(
+                                   len(self.data.splits["train"]), self.data.batch_size,
+                                   devices=self.devices, num_nodes=self.num_nodes,
+                                   max_epochs=self.max_epochs, max_steps=self.max_steps),
+                               **asdict(self.loss))
         ckpt_dir = self.output_dir / "checkpoints"
         if self.init_checkpoint and not (ckpt_dir / "last.ckpt").exists():
-            init, meta = load_checkpoint(self.init_checkpoint)
-            if dict(meta["model"]) != self.model_kwargs:
-                raise ConfigError("runner.init_checkpoint", f"{self.init_checkpoint} holds a "
-                                  f"different network ({meta['model']}) than model= "
-                                  f"({self.model_kwargs})")
-            system.net.load_state_dict(init.state_dict())
-            log.info("initialised from %s", self.init_checkpoint)
+            load_initial_weights(system.net, self.init_checkpoint, self.model_kwargs)
         best_cb = ModelCheckpoint(dirpath=ckpt_dir, filename="best-{epoch:03d}",
                                   monitor=self.monitor, mode="min", save_top_k=1,
                                   save_last=True)
-        lg = False if self.fast_dev_run else lightning_logger(self.logger, self.output_dir)
+        lg = False if self.fast_dev_run else train_logger(self.logger, self.output_dir)
         callbacks = [best_cb] + ([LearningRateMonitor("step")] if lg else [])
         if self.export_epochs and not self.fast_dev_run:
-            callbacks.append(_EpochExport(self.output_dir / "epochs", self.model_kwargs,
-                                          self.data.label_scale,
-                                          by_step=self.val_check_interval is not None))
+            callbacks.append(EpochExport(self.output_dir / "epochs", self.model_kwargs,
+                                         self.data.label_scale,
+                                         by_step=self.val_check_interval is not None))
         max_time = ({"minutes": float(self.max_time_min)} if self.max_time_min else None)
         trainer = L.Trainer(
             accelerator=self.accelerator, devices=self.devices, strategy=self.strategy,
@@ -227,10 +186,7 @@ class TrainRunner:
         if best and not self.fast_dev_run:
             state = torch.load(best, map_location="cpu", weights_only=False)["state_dict"]
             system.load_state_dict(state)
-        metrics = {k: float(v) for k, v in trainer.callback_metrics.items()
-                   if k.startswith(("val/", "train/"))}
-        if best_cb.best_model_score is not None:
-            metrics[f"{self.monitor}_best"] = float(best_cb.best_model_score)
+        metrics = fit_metrics(trainer, best_cb, self.monitor)
         info = {"data_dir": display_path(self.data.data_dir),
                 "train_pairs": len(self.data.splits["train"]),
                 "val_pairs": len(self.data.splits["val"]),
@@ -241,15 +197,9 @@ class TrainRunner:
                                     if self.init_checkpoint else None), **asdict(self.loss),
                 "labels": self.data.label_config,
                 "config": strip_cwd(self.config)}
-        out = save_checkpoint(self.output_dir / "polonet.pt", net=system.net,
-                              model_kwargs=self.model_kwargs, label_scale=self.data.label_scale,
-                              metrics=metrics, info=info)
-        if self.export_path:
-            save_checkpoint(self.export_path, net=system.net, model_kwargs=self.model_kwargs,
-                            label_scale=self.data.label_scale, metrics=metrics, info=info)
-        summary = {"checkpoint": str(out), "export_path": self.export_path, "metrics": metrics,
-                   "code_version": code_version(), **{k: v for k, v in info.items()
-                                                      if k != "config"}}
+        summary = export(system, self.output_dir, self.export_path,
+                         model_kwargs=self.model_kwargs, label_scale=self.data.label_scale,
+                         metrics=metrics, info=info)
         (self.output_dir / "train_summary.json").write_text(json.dumps(summary, indent=1))
         log.info("POLoNet: %s", json.dumps(metrics))
         return summary
