@@ -30,7 +30,7 @@ from polo.sim.objects import place_objects
 from polo.types import Door, Kind, Room, Surface
 
 if TYPE_CHECKING:
-    from polo.sim.house import HouseParams
+    from polo.sim.params import HouseParams
 
 WALL_GAP = 0.05  # furniture backs stand this far from a wall face
 CLEARANCE = 0.55  # free gap between footprints (robot diameter 0.34 m + margin)

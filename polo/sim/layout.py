@@ -22,7 +22,7 @@ from polo.sim.catalogue import WALL_THICKNESS
 from polo.types import Door, Room
 
 if TYPE_CHECKING:
-    from polo.sim.house import HouseParams
+    from polo.sim.params import HouseParams
 
 DOOR_END_MARGIN = 0.35  # min distance from a door edge to the end of its wall segment
 SNAP = 0.05  # layout coordinates snap to this (the default navigation resolution)
