@@ -61,6 +61,7 @@ NEUTRAL_KEYS = {
     "agent.stop_in_view": False,
     "agent.approach_reach": None,
     "agent.detection_target": None,
+    "agent.approach_sources": "any",
     "sim.success_cells": "navigable",
     "agent.scorer.elevation_deg": None,
     "agent.scorer.floor_is_obstacle": True,

@@ -685,6 +685,47 @@ def test_approach_reach_keeps_the_near_ring_where_it_can_be_reached():
         make("agent", ["agent=fbe"], approach_reach=0.5)  # below stop_distance
 
 
+class _BehindWallRoom(_OpenRoom):
+    """The found goal on a deep counter (a disc of radius 0.62 m, blocked) against a wall at
+    y = 1 m that ends at x = 2.5 m; the room in front of the wall is explored, the far side is
+    not (unknown: free to the planner), so the near ring's free cells are all behind the wall."""
+
+    def navigable_2d(self):
+        yy, xx = np.mgrid[0:120, 0:120]
+        wx, wy = self.grid.cell_to_world(yy, xx)
+        wall = (np.abs(wy - 1.0) <= 0.05) & (wx < 2.5)
+        return ~wall & ~((np.hypot(wx, wy - 0.7) <= 0.62) & (wy < 0.95)), self.grid
+
+    def explored_2d(self):
+        yy, xx = np.mgrid[0:120, 0:120]
+        _, wy = self.grid.cell_to_world(yy, xx)
+        return wy < 0.95, self.grid
+
+
+@pytest.mark.parametrize("sources", ["any", "explored"])
+def test_approach_sources_explored_never_plans_to_ring_cells_behind_a_wall(sources):
+    ag = make("agent", ["agent=fbe", "protocol=v8"], approach_sources=sources)
+    ag.reset(None, CAM)
+    maps = _BehindWallRoom()
+    maps.goals = {(0.0, 0.7): 0.99}
+    info = _act(ag, maps, Pose(0.0, -2.0, np.pi / 2))
+    if sources == "any":  # the path goes round the wall's end to the unknown far side
+        assert info.mode == "approach"
+        path = np.asarray(info.path_xy)
+        assert path[-1, 1] > 1.05 and path[:, 0].max() > 2.4
+        return
+    assert info.mode != "approach" and len(ag._rejected) == 1  # no explored ring cell is free
+    ag.reset(None, CAM)
+    maps = _OpenRoom()
+    maps.goals = {(2.0, 0.0): 0.99}
+    info = _act(ag, maps, Pose(0.0, 0.0, 0.0))  # an explored ring: approached as before
+    assert info.mode == "approach" and not ag._rejected
+    assert compose_config(["agent=polo_r"]).agent.approach_sources == "any"
+    assert compose_config(["agent=polo_r", "+arm=sources"]).agent.approach_sources == "explored"
+    with pytest.raises(ConfigError, match="agent.approach_sources"):
+        make("agent", ["agent=fbe"], approach_sources="unknown")
+
+
 def _seen(s_goal: float, s_recp: float, pose: Pose):
     """A percept of the _OpenRoom: depth 2 m everywhere, goal scores ``s_goal`` in a 3 x 3 patch
     at the image centre, receptacle scores ``s_recp`` in the 11 x 11 patch around it."""

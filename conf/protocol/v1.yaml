@@ -10,6 +10,7 @@ stop_at_rejected: false        # agent.*: STOP near a found goal also after its 
 stop_in_view: false            # agent.*: STOP only where the map has the found voxel in view
 approach_reach: null           # agent.*: m, approach a found goal to the cells within this reach when the near ring is out of reach
 detection_target: null         # agent.*: a detector score at which a frame's goal pixels (on the receptacle) are a found goal
+approach_sources: any          # agent.*: any | explored, the ring cells the approach to a found goal plans to
 p_min: 1.0e-6                  # mapper: the object probability's lower clamp (how far close misses can push a voxel)
 success_cells: navigable       # sim (evaluation): navigable | any, where a STOP within reach that sees the goal counts
 checked_for_good: null         # mapper: m within which a look without a goal detection checks a surface

@@ -11,6 +11,7 @@ stop_at_rejected: false
 stop_in_view: false
 approach_reach: null
 detection_target: null
+approach_sources: any
 p_min: 1.0e-6
 success_cells: navigable
 checked_for_good: 2.5

@@ -65,6 +65,10 @@ class MapAgent(GoalApproach, Watchdog, FieldFollowing):
             3D median a found goal, as a voxel with p >= ``p_stop`` is (the robot approaches and
             STOPs there) even where the map's probability has not risen that far (None: the
             map alone decides).
+        approach_sources: the cells the approach to a found goal plans to: ``any`` cell of the
+            ring, or ``explored``: only the ring's cells the map has explored, unless it has
+            none (a goal on a counter against a wall has ring cells behind the wall, unknown,
+            so a path there through the unknown goes round the outside of the house).
     """
 
     uses_maps = True
@@ -94,6 +98,7 @@ class MapAgent(GoalApproach, Watchdog, FieldFollowing):
         stop_in_view: bool,
         approach_reach: float | None,
         detection_target: float | None,
+        approach_sources: str,
     ):
         check_range("agent.replan_every", replan_every, 1)
         check_range("agent.p_stop", p_stop, 0, 1, lo_open=True)
@@ -138,6 +143,8 @@ class MapAgent(GoalApproach, Watchdog, FieldFollowing):
         self.approach_reach = None if approach_reach is None else float(approach_reach)
         self.detection_target = None if detection_target is None else float(detection_target)
         check_choice("agent.look_around", look_around, ("none", "start", "goals"))
+        check_choice("agent.approach_sources", approach_sources, ("any", "explored"))
+        self.approach_sources = approach_sources
         self.look_around = look_around
         self._full_turn = int(round(360.0 / turn_deg))
         self._rng = np.random.default_rng(seed)

@@ -13,6 +13,7 @@ stop_at_rejected: ${protocol.stop_at_rejected}  # STOP near a found goal also af
 stop_in_view: ${protocol.stop_in_view}  # STOP only where the map has the found voxel in view (else walk to such a cell)
 approach_reach: ${protocol.approach_reach}  # m: also approach a found goal to within this reach when the near ring is out of reach
 detection_target: ${protocol.detection_target}  # a detector score that makes a frame's goal pixels a found goal
+approach_sources: ${protocol.approach_sources}  # any | explored: the ring cells the approach to a found goal plans to
 forward_step: ${sim.forward_step}
 turn_deg: ${sim.turn_deg}
 seed: 0
