@@ -24,6 +24,13 @@ def _substitute(line: str, env: dict[str, str]) -> str:
     return re.sub(r"\$\{?([A-Za-z_]+)\}?", lambda m: env.get(m.group(1), m.group(0)), line)
 
 
+def _unquote(value: str) -> str:
+    try:
+        return " ".join(shlex.split(value))
+    except ValueError:
+        return value
+
+
 def documented() -> list[tuple[str, str]]:
     """(file, command) of every command in the docs' shell blocks, in order of appearance."""
     out = []
@@ -41,13 +48,9 @@ def documented() -> list[tuple[str, str]]:
                 if head:
                     loop = (head.group(1), head.group(2).split())
                     continue
-                assign = re.fullmatch(r"([A-Z_]+)=(.*)", line)
+                assign = re.fullmatch(r"([A-Z_]+)=(\"[^\"]*\"|'[^']*'|\S+)", line)
                 if assign:
-                    try:
-                        env[assign.group(1)] = " ".join(shlex.split(assign.group(2)))
-                    except ValueError:
-                        env[assign.group(1)] = assign.group(2)
-                    env[assign.group(1)] = _substitute(env[assign.group(1)], env)
+                    env[assign.group(1)] = _substitute(_unquote(assign.group(2)), env)
                     continue
                 closes = line.endswith("; done")
                 line = line.removesuffix("; done").strip()
@@ -127,14 +130,19 @@ EXCUSED.update({
 # training and its evaluation chain as in the text); a command belongs to the first group with
 # a matching pattern.
 GROUPS: dict[str, list[str]] = {
+    "speed_baseline": [r"^python benchmarks/agent_loop\.py --baseline"],
     "speed": [r"^python benchmarks/"],
     "probe": [r"scripts/probe_decision\.py"],
     "rl_more": [r"outputs/train_rl/continued", r"dagger1", r"demos_near", r"demos_all",
                 r"runner\.driver=polo/assets/rl/policy\.zip"],
-    "rl": [r"runner=demos", r"runner=train_rl", r"^git show", r"polo/assets/rl/policy\.zip$",
+    "rl": [r"runner=demos", r"runner=train_rl", r"^git show e81faee",
+           r"polo/assets/rl/policy\.zip$",
            r"^python run\.py agent=rl ", r"'\+row=rl'$"],
     "tune": [r"tune_polonet", r"polonet_tuned'$"],
     "polonet_v6": [r"polonet_data_v6", r"v6_rank"],
+    "polonet_asset": [r"v3_rank", r"v3_l1", r"protocol=v1\" scripts/polonet_data",
+                      r"polonet_v2\.pt"],
+    "beta_sens": [r"polonet_data_p0001"],
     "polonet_v3": [r"polonet_data", r"polonet_scaling", r"v3_rank/polonet\.pt polo/"],
     "table_quick": [r"experiment=paper_table_quick"],
     "table_fp32": [r"paper_table_fp32|test200_fp32"],
@@ -159,9 +167,9 @@ EVAL_SMALL = {"runner.episodes": "1", "runner.max_steps": "20"}
 SMALL = {
     "demos": {"runner.episodes": "1", "runner.max_steps": "20"},
     "train_rl": {"runner.episodes": "2", "runner.bc.epochs": "1",
-                 "runner.eval_episodes": "1", "runner.n_steps": "32", "runner.batch_size": "16",
+                 "runner.eval_episodes": "0", "runner.n_steps": "32", "runner.batch_size": "16",
                  "runner.n_epochs": "1"},
-    "train": {"runner.max_epochs": "1", "runner.max_steps": "2", "runner.warmup_steps": "1",
+    "train": {"runner.max_epochs": "1", "runner.max_steps": "-1", "runner.warmup_steps": "1",
               "runner.val_check_interval": "null"},
     "eval_polonet": {"runner.max_pairs": "4"},
     "table": {},
