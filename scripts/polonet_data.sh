@@ -27,6 +27,8 @@ export MUJOCO_GL="${MUJOCO_GL:-egl}" NUMBA_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_N
 case "$D" in /*) ;; *) D="$PWD/$D" ;; esac
 dense="runner.label_cells=500 runner.promising_cells=100"
 none="runner.splits.train=0 runner.splits.val=0 runner.splits.test=0"
+mkdir -p "$D"  # before the jobs: their logs ($D.job<s>.log) go beside it
+pids=()
 for ((s = 0; s < JOBS; s++)); do
   (
     c="runner=datagen runner.output_dir=$D runner.shard=$s runner.num_shards=$JOBS runner.progress=false ${DATAGEN_EXTRA:-}"
@@ -34,7 +36,9 @@ for ((s = 0; s < JOBS; s++)); do
     python run.py $c $none runner.splits.test="$TEST_EPISODES" runner.episode_stride=1 $dense hydra.run.dir="$D/logs/test-$s"
     python run.py $c $none runner.splits.train="$TRAIN_EPISODES" runner.episode_stride=5 hydra.run.dir="$D/logs/train-$s"
   ) > "$D.job$s.log" 2>&1 &
+  pids+=($!)
 done
-mkdir -p "$D"
-wait
+for ((s = 0; s < JOBS; s++)); do
+  wait "${pids[s]}" || { echo "datagen job $s failed: see $D.job$s.log" >&2; exit 1; }
+done
 echo "POLoNet data in $D"

@@ -193,7 +193,7 @@ def test_a_group_of_documented_commands_runs(tmp_path, group):
         assert "Traceback" not in text and "job failed" not in text, f"{where}: `{line}`\n" \
             + text[-3000:]
         last = text.strip().splitlines()[-3:]
-        named = [p for ln in last for p in re.findall(r"((?:outputs|multirun)/\S+?)[;,]?(?=\s|$)",
-                                                      ln)]
+        named = [p for ln in last
+                 for p in re.findall(r"((?:outputs|multirun)/\S+?)[;,:]?(?=\s|$)", ln)]
         for p in named + docs_cases.named_paths(command):
             assert glob.glob(str(ws / p) + "*"), f"{where}: `{command}` names {p}: missing"
