@@ -211,7 +211,7 @@ def small(command: str, pwd: str) -> tuple[str, dict[str, str]]:
         return shlex.join(words), env
     if words[0] == "python":
         for i, w in enumerate(words[:-1]):
-            if w in FLAGS_SMALL and words[i + 1] != "0":
+            if w in FLAGS_SMALL:
                 words[i + 1] = FLAGS_SMALL[w]
         return shlex.join(words), env
     return command, env  # a shell line (cp, ln, git show > file): as written

@@ -178,6 +178,18 @@ def test_a_group_of_documented_commands_runs(tmp_path, group):
     ws = _workspace(tmp_path)
     git = subprocess.run(["git", "rev-parse", "--absolute-git-dir"], cwd=ROOT,
                          capture_output=True, text=True).stdout.strip()
+    conf = {p: p.read_bytes() for p in (ROOT / "conf").rglob("*.yaml")}
+    try:
+        _run_group(group, ws, git)
+    finally:  # tuned_row.py --write writes the checkout's conf/row/ (as on a clone): undo it
+        for p, text in conf.items():
+            if p.read_bytes() != text:
+                p.write_bytes(text)
+        for p in set((ROOT / "conf").rglob("*.yaml")) - set(conf):
+            p.unlink()
+
+
+def _run_group(group: str, ws: Path, git: str) -> None:
     log: list[str] = []
     for where, command in _group_commands(group):
         line, extra = docs_cases.small(command, str(ws))
