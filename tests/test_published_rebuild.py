@@ -42,7 +42,8 @@ def test_the_rebuild_commands_are_found():
     assert {"docs/results/stall_ablation", "docs/results/stall_ablation/floor2d",
             "docs/results/stall_ablation/support2d",
             "docs/results/stall_ablation/lambda2d",
-            "docs/results/stall_ablation/lambda001"} <= dirs, dirs
+            "docs/results/stall_ablation/lambda001",
+            "docs/results/stall_ablation/sources"} <= dirs, dirs
     assert "docs/results/test200" in {c.split("runner.sweep_dir=")[1].split()[0]
                                       for _, c in TABLES}
 
