@@ -108,8 +108,10 @@ def test_ctrl_c_ends_in_one_line_and_keeps_the_episodes_written(tmp_path, sig, c
     import time
 
     env = {**os.environ, "MUJOCO_GL": "egl"}
-    proc = subprocess.Popen([sys.executable, "run.py", "agent=random", "runner.episodes=40",
-                             "runner.max_steps=60", "runner.progress=false",
+    # 200 episodes of up to 200 steps: minutes of work, so a loaded machine that is slow to
+    # see the first record cannot let the run finish before the signal
+    proc = subprocess.Popen([sys.executable, "run.py", "agent=random", "runner.episodes=200",
+                             "runner.max_steps=200", "runner.progress=false",
                              f"hydra.run.dir={tmp_path}"], cwd=ROOT, env=env,
                             stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
     records = tmp_path / "episodes.jsonl"
