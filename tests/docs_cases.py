@@ -210,8 +210,10 @@ def small(command: str, pwd: str) -> tuple[str, dict[str, str]]:
         words += [f"{k}={v}" for k, v in sizes.items()]
         return shlex.join(words), env
     if words[0] == "python":
+        # a command that names an episode keeps the episode count that reaches it
+        names_episode = any(re.fullmatch(r"(train|val|test)_h\d+_e\d+", w) for w in words)
         for i, w in enumerate(words[:-1]):
-            if w in FLAGS_SMALL:
+            if w in FLAGS_SMALL and not (w == "--episodes" and names_episode):
                 words[i + 1] = FLAGS_SMALL[w]
         return shlex.join(words), env
     return command, env  # a shell line (cp, ln, git show > file): as written
