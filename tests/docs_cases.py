@@ -130,6 +130,8 @@ EXCUSED.update({
 # training and its evaluation chain as in the text); a command belongs to the first group with
 # a matching pattern.
 GROUPS: dict[str, list[str]] = {
+    # first, in a workspace of its own: the other groups publish small runs over the archives
+    "verify": [r"scripts/verify_records\.py"],
     "speed_baseline": [r"^python benchmarks/agent_loop\.py --baseline"],
     "speed": [r"^python benchmarks/"],
     "probe": [r"scripts/probe_decision\.py"],
