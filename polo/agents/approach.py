@@ -144,23 +144,20 @@ class GoalApproach:
         it, or with ``approach_reach`` to the wide ring when that path is the near one's
         (unreachable, or :data:`APPROACH_DETOUR` m longer); sets ``self._wide``."""
         near = self.stop_distance * 0.9
-        if self.approach_reach is None and self.approach_sources == "any":
-            return self._field(maps, pose, key, target[:2], near)
         cached = self._cached(key)
         if cached is not None:
             return cached
         goal_xy = np.asarray(target[:2], dtype=float).reshape(1, 2)
         pmap = self._planning_map(maps, pose, extra=goal_xy)
-        if self.approach_reach is None:
-            field = self.planner.distance_field(
-                pmap, self._approach_sources(maps, pmap, goal_xy, near))
-            return self._keep(key, pose, pmap, field)
-        far = self.approach_reach - self.planner.resolution
+        rings = (near,) if self.approach_reach is None else (
+            near, self.approach_reach - self.planner.resolution)
         fields = [self.planner.distance_field(pmap, self._approach_sources(maps, pmap, goal_xy, r))
-                  for r in (near, far)]
-        here = [self._field_at(pmap, f, pose) for f in fields]
-        wide = bool(np.isfinite(here[1]) and not here[0] <= here[1] + APPROACH_DETOUR)
-        self._wide = key if wide else None
+                  for r in rings]
+        wide = False
+        if len(fields) == 2:
+            here = [self._field_at(pmap, f, pose) for f in fields]
+            wide = bool(np.isfinite(here[1]) and not here[0] <= here[1] + APPROACH_DETOUR)
+            self._wide = key if wide else None
         return self._keep(key, pose, pmap, fields[int(wide)])
 
     def _approach_sources(self, maps, pmap, goal_xy, radius: float) -> np.ndarray:

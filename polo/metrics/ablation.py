@@ -50,8 +50,8 @@ def ablation_rows(records: list[dict], baseline: str = "baseline") -> list[dict]
     rows = []
     for (agent, det), arms in sorted(_group(records).items()):
         common = set.intersection(*(set(a) for a in arms.values()))
-        baseline = next((n for n in names if n in arms), names[0])
-        base = arms.get(baseline)
+        base_arm = next((n for n in names if n in arms), names[0])
+        base = arms.get(base_arm)
         for arm in sorted(arms, key=_arm_key):
             recs = [arms[arm][e] for e in sorted(common)]
             m = [search_metrics(r) for r in recs]
@@ -70,7 +70,7 @@ def ablation_rows(records: list[dict], baseline: str = "baseline") -> list[dict]
             kinds = [failure_kind(r) for r in recs if float(r["success"]) < 1.0]
             if kinds and all("goal_view_frames" in r for r in recs):
                 row["failures"] = {k: kinds.count(k) for k in FAILURE_KINDS}
-            if base is not None and arm != baseline:
+            if base is not None and arm != base_arm:
                 b = [base[e] for e in sorted(common)]
                 row["vs_success"] = paired_difference(
                     succ, {r["episode_id"]: float(r["success"]) for r in b})
