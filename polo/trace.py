@@ -39,10 +39,10 @@ class TraceHook:
         self.out_dir = Path(out_dir)
         self.reached = float(reached)
 
-    def start(self, episode, agent, mapper) -> None:
-        self.episode = episode
-        self.mapper = mapper
-        self.reached = float(getattr(agent, "goal_reached", self.reached))
+    def start(self, ctx) -> None:
+        self.episode = ctx.episode
+        self.mapper = ctx.mapper
+        self.reached = float(getattr(ctx.agent, "goal_reached", self.reached))
         self.selections: list[dict] = []
         self._open: dict | None = None
         self._walked = 0.0

@@ -375,18 +375,43 @@ class Mapper(MapView, Protocol):
 
 @runtime_checkable
 class Agent(Protocol):
-    """An agent. ``uses_maps``: the loop updates the mapper and passes it as ``percept.maps``.
-    ``uses_beta``: whether ``agent.beta`` changes its decisions (recorded with every result; the
-    results table shows no beta for the others). ``last_info`` describes the latest decision
-    (goal, path, score map) for recordings."""
+    """An agent: what :func:`polo.episode.run_episode` asks of it. ``uses_maps``: the loop
+    updates the mapper and passes it as ``percept.maps``. ``uses_beta``: whether ``agent.beta``
+    changes its decisions (recorded with every result; the results table shows no beta for the
+    others). ``needs_truth``: the loop hands it the episode's ground truth by ``set_truth``
+    after ``reset`` (the oracle, and only the oracle). ``seed`` is called before every
+    ``reset`` with the episode's seed (:func:`polo.episode.episode_seed`). ``last_info``
+    describes the latest decision (goal, path, score map) for hooks and recordings.
+    :class:`BaseAgent` gives the defaults (no maps, no beta, no truth, no randomness)."""
 
     name: str
     uses_maps: bool
     uses_beta: bool
+    needs_truth: bool
     last_info: AgentInfo | None
 
+    def seed(self, seed: int) -> None: ...
     def reset(self, task: Task, camera: CameraSpec) -> None: ...
+    def set_truth(self, truth: EpisodeTruth) -> None: ...
     def act(self, percept: Percept) -> Action: ...
+
+
+class BaseAgent:
+    """Defaults for :class:`Agent`'s optional parts: no maps, no beta, no ground truth, nothing
+    random to seed. An agent subclasses it and writes ``reset`` and ``act``."""
+
+    name: str = ""
+    uses_maps: bool = False
+    uses_beta: bool = False
+    needs_truth: bool = False
+    last_info: AgentInfo | None = None
+
+    def seed(self, seed: int) -> None:
+        """Nothing random: the episode's seed is not needed."""
+
+    def set_truth(self, truth: EpisodeTruth) -> None:
+        raise TypeError(f"agent {self.name or type(self).__name__} does not take ground truth "
+                        "(needs_truth is False)")
 
 
 @dataclass
@@ -407,6 +432,8 @@ class AgentInfo:
 class Recorder(Protocol):
     """Per-episode trajectory recording (only the recorder module touches rerun)."""
 
+    errors: dict[str, int]  # logging failures of the current episode, by item (empty: none)
+
     def start_episode(self, episode: EpisodeSpec, house: House, truth: EpisodeTruth) -> None: ...
     def log_step(
         self,
@@ -419,12 +446,32 @@ class Recorder(Protocol):
     def end_episode(self, result: dict) -> str | None: ...
 
 
+@dataclass
+class EpisodeContext:
+    """What the hooks of one :func:`polo.episode.run_episode` share: the episode and its
+    components (``mapper`` is None when the agent keeps no maps), the latest observation
+    (``obs``, kept current by the loop) and ``metrics``, the running figures of the step (the
+    loop's ``path_length``; the coverage hook's areas) that later hooks, such as the recorder,
+    read."""
+
+    episode: EpisodeSpec
+    house: House
+    truth: EpisodeTruth
+    camera: CameraSpec
+    agent: Agent
+    mapper: Mapper | None
+    obs: Observation
+    metrics: dict[str, float] = field(default_factory=dict)
+
+
 @runtime_checkable
 class EpisodeHook(Protocol):
-    """Observes one episode of :func:`polo.episode.run_episode` (traces, stall detectors); it
-    never changes what happens. ``end`` returns fields to add to the episode's record."""
+    """Observes one episode of :func:`polo.episode.run_episode` (coverage, stall metrics,
+    traces, recorders); it never changes what happens. ``start`` receives the episode's
+    :class:`EpisodeContext`; ``step`` every decision (before the action is executed); ``end``
+    the record so far, and returns fields to add to it."""
 
-    def start(self, episode: EpisodeSpec, agent: Agent, mapper: Mapper | None) -> None: ...
+    def start(self, ctx: EpisodeContext) -> None: ...
     def step(self, step: int, percept: Percept, action: Action, info: AgentInfo | None) -> None: ...
     def end(self, result: dict) -> dict: ...
 

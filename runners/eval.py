@@ -17,7 +17,7 @@ from pathlib import Path
 
 from tqdm.auto import tqdm
 
-from polo.episode import StepProgressHook, run_episode
+from polo.episode import StepProgressHook, check_agent, run_episode
 from polo.errors import ConfigError, check_choice, check_int, check_range
 from polo.evaluation import closing_line, episode_record, eval_summary, record_finished
 from polo.metrics.episode import METRIC_KEYS
@@ -90,6 +90,7 @@ class EvalRunner:
             who = type(getattr(agent, "scorer", None) or agent).__name__
             raise ConfigError("agent", f"{who} does not say whether beta changes its decisions: "
                               "give it a bool uses_beta (the Agent / Scorer protocol)")
+        check_agent(agent)
         if mapper is not None and getattr(agent, "scorer", None) is not None:
             check_delta_above_prior(agent.scorer, mapper.p0)
         self.sim, self.detector, self.mapper, self.agent = sim, detector, mapper, agent

@@ -116,3 +116,64 @@ def test_a_scorer_must_follow_the_contract(tmp_path):
 
     with pytest.raises(Exception, match="agent.scorer: _NoSelect is not a scorer"):
         instantiate(cfg.agent, scorer=_NoSelect())  # Hydra wraps the ConfigError
+
+
+# -- the episode loop's contract with agents and hooks --------------------------------------------
+def test_the_loop_names_what_an_agent_lacks_and_base_agent_gives_the_defaults(easy_episode,
+                                                                             tmp_path):
+    from polo.errors import ConfigError
+    from polo.types import Action, BaseAgent
+
+    sim, det, mapper, _ = build("fbe", tmp_path)
+    kw = dict(sim=sim, detector=det, mapper=mapper, episode=easy_episode, max_steps=3,
+              checked_distance=config_node("runner")["checked_distance"])
+
+    class Bare:  # reset and act only: no name, flags, seed or set_truth
+        def reset(self, task, camera):
+            pass
+
+        def act(self, percept):
+            return Action.STOP
+
+    with pytest.raises(ConfigError, match=r"Bare lacks name, uses_maps, uses_beta, needs_truth, "
+                                          r"last_info, seed, set_truth of the Agent protocol"):
+        run_episode(agent=Bare(), **kw)
+
+    class Stopper(Bare, BaseAgent):
+        name = "stopper"
+
+    res = run_episode(agent=Stopper(), **kw)
+    assert res["called_stop"] and res["steps"] == 1 and res["stop_reason"] is not None
+    with pytest.raises(TypeError, match="stopper does not take ground truth"):
+        Stopper().set_truth(None)
+
+
+def test_hooks_see_the_context_and_the_coverage_figures_in_order(easy_episode, tmp_path):
+    sim, det, mapper, ag = build("fbe", tmp_path)
+    seen = []
+
+    class Probe:
+        def start(self, ctx):
+            self.ctx = ctx
+            assert ctx.episode is easy_episode and ctx.agent is ag and ctx.mapper is mapper
+            assert ctx.truth is sim.truth and ctx.house is sim.house and ctx.metrics == {}
+
+        def step(self, step, percept, action, info):
+            # the coverage hook ran first: its running areas are the record's curve so far
+            seen.append((step, dict(self.ctx.metrics), percept.obs is self.ctx.obs))
+
+        def end(self, result):
+            # the coverage and stall hooks ended before this one
+            assert "explored_curve" in result and "stalled" in result
+            return {"probe_steps": len(seen)}
+
+    res = run_episode(sim=sim, detector=det, mapper=mapper, agent=ag, episode=easy_episode,
+                      max_steps=12, checked_distance=config_node("runner")["checked_distance"],
+                      hooks=(Probe(),))
+    assert res["probe_steps"] == res["steps"] == len(res["explored_curve"]) - (
+        0 if res["called_stop"] else 1)  # a timed-out episode also counts its last view
+    assert [s for s, _, _ in seen] == list(range(res["steps"]))
+    assert all(same for _, _, same in seen)
+    assert [m["explored_area"] for _, m, _ in seen] == pytest.approx(
+        res["explored_curve"][: res["steps"]], abs=1e-3)  # the curve is rounded to 3 places
+    assert seen[0][1]["path_length"] == 0.0 and seen[-1][1]["path_length"] <= res["path_length"]

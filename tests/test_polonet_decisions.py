@@ -105,7 +105,7 @@ def test_pair_collector_snapshots_every_n_steps_and_maps_for_a_map_free_agent():
         mapper = _Mapper()
         hook = PairCollector(labeller, mapper=mapper, camera=None, snapshot_every=3, size=32,
                              seed=0)
-        hook.start(ep, NS(name="fbe"), mapper if loop_maps else None)
+        hook.start(NS(episode=ep, agent=NS(name="fbe"), mapper=mapper if loop_maps else None))
         for t in range(7):
             hook.step(t, Percept(obs=obs, detection=None, maps=None), 0, None)
         assert [p["step"] for p in hook.pairs] == [0, 3, 6]

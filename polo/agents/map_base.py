@@ -22,10 +22,19 @@ from polo.agents.watchdog import ProgressWatch, Watchdog
 from polo.errors import check_choice, check_range
 from polo.planning.follower import BumpMemory
 from polo.planning.planner import GeodesicPlanner, PlanningMap
-from polo.types import Action, AgentInfo, CameraSpec, MapView, Percept, Pose, Task
+from polo.types import (
+    Action,
+    AgentInfo,
+    BaseAgent,
+    CameraSpec,
+    MapView,
+    Percept,
+    Pose,
+    Task,
+)
 
 
-class MapAgent(GoalApproach, Watchdog, FieldFollowing):
+class MapAgent(GoalApproach, Watchdog, FieldFollowing, BaseAgent):
     """Base class: approach-and-stop logic, planning, collision memory; subclasses pick goals.
 
     Args:

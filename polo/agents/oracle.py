@@ -8,12 +8,10 @@ from __future__ import annotations
 
 from polo.errors import check_range
 from polo.planning.follower import BumpMemory, choose_action
-from polo.types import Action, AgentInfo, CameraSpec, EpisodeTruth, Percept, Task
+from polo.types import Action, AgentInfo, BaseAgent, CameraSpec, EpisodeTruth, Percept, Task
 
 
-class OracleAgent:
-    uses_maps = False
-    uses_beta = False
+class OracleAgent(BaseAgent):
     needs_truth = True
 
     def __init__(self, *, name: str, forward_step: float, turn_deg: float):

@@ -5,14 +5,11 @@ from __future__ import annotations
 import numpy as np
 
 from polo.errors import check_range
-from polo.types import Action, AgentInfo, CameraSpec, Percept, Task
+from polo.types import Action, AgentInfo, BaseAgent, CameraSpec, Percept, Task
 
 
-class RandomAgent:
+class RandomAgent(BaseAgent):
     """Picks MOVE_FORWARD / TURN_LEFT / TURN_RIGHT uniformly; STOPs with ``stop_probability``."""
-
-    uses_maps = False
-    uses_beta = False
 
     def __init__(self, *, name: str, stop_probability: float, seed: int):
         check_range("agent.stop_probability", stop_probability, 0, 1)

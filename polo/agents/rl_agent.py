@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from polo.types import Action, AgentInfo, CameraSpec, Percept, Pose, Task
+from polo.types import Action, AgentInfo, BaseAgent, CameraSpec, Percept, Pose, Task
 
 
-class RLAgent:
+class RLAgent(BaseAgent):
     """A trained policy acting on depth + goal mask + GPS/compass.
 
     Args:
@@ -29,9 +29,6 @@ class RLAgent:
         num_threads: torch intra-op threads (None: leave torch's setting alone); a process-wide
             torch setting, as the POLoNet scorer's.
     """
-
-    uses_maps = False
-    uses_beta = False
 
     def __init__(
         self,

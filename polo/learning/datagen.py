@@ -137,11 +137,11 @@ class PairCollector:
         self.snapshot_every, self.size, self.seed = int(snapshot_every), int(size), seed
         self.pairs: list[dict] = []
 
-    def start(self, episode, agent, mapper) -> None:
-        self._episode = episode
-        self._rng = np.random.default_rng(episode_seed(episode.episode_id, self.seed))
-        self._maps_itself = mapper is None
-        self._agent_name = getattr(agent, "name", type(agent).__name__)
+    def start(self, ctx) -> None:
+        self._episode = ctx.episode
+        self._rng = np.random.default_rng(episode_seed(ctx.episode.episode_id, self.seed))
+        self._maps_itself = ctx.mapper is None
+        self._agent_name = ctx.agent.name
         self.pairs = []
 
     def step(self, step, percept, action, info) -> None:

@@ -105,6 +105,20 @@ def search_metrics(record: dict) -> dict:
             **{f"explored_at_{t}": explored_at(curve, t) for t in AREA_STEPS}}
 
 
+class SearchMetricsHook:
+    """The episode hook that adds :func:`search_metrics` to the record (after the coverage
+    hook's curves)."""
+
+    def start(self, ctx) -> None:
+        pass
+
+    def step(self, step, percept, action, info) -> None:
+        pass
+
+    def end(self, result: dict) -> dict:
+        return search_metrics(result)
+
+
 def summarise(records: list[dict]) -> dict:
     """Counts of every outcome, stalls, mean explored area at the fixed steps, and success by
     distance bin, over ``records`` (metrics derived from each record's own fields)."""

@@ -44,8 +44,8 @@ def failure_kind(record: dict) -> str | None:
 class GoalSightingHook:
     """Counts the frames that show the goal, how close, and the detector's answer to them."""
 
-    def start(self, episode, agent, mapper) -> None:
-        self._ids = np.asarray(episode.goal_instance_ids, np.int64)
+    def start(self, ctx) -> None:
+        self._ids = np.asarray(ctx.episode.goal_instance_ids, np.int64)
         self._views = self._close = self._close_fired = self._fired = 0
         self._first: int | None = None
         self._closest = float("inf")

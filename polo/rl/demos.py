@@ -37,6 +37,7 @@ import numpy as np
 from polo.errors import ConfigError, DataFileError
 from polo.results import atomic_path
 from polo.rl.obs import ObsSpec, build_observation
+from polo.types import BaseAgent
 
 ARRAY_KEYS = ("image", "state", "action")
 META_KEYS = ("episode_id", "expert", "goal_category", "success", "spl", "steps", "code_version",
@@ -134,6 +135,7 @@ class DemoRecorder:
         self._executed: list[int] = []
         self._start = None
         self._goal = ""
+        self.errors: dict[str, int] = {}  # it logs nothing that can fail
 
     def start_episode(self, episode, house, truth) -> None:
         self.images, self.states, self.actions, self._executed = [], [], [], []
@@ -167,12 +169,10 @@ def files_summary(files: list[Path]) -> dict:
             "bytes_per_step": size / steps if steps else None}
 
 
-class ReplayAgent:
+class ReplayAgent(BaseAgent):
     """Executes the recorded actions of one demonstration (no map, no planning) and reports the
     recorded label of each step as :attr:`last_label` (for :class:`DemoRecorder`)."""
 
-    uses_maps = False
-    needs_truth = False
     name = "replay"
 
     def __init__(self, executed: np.ndarray, labels: np.ndarray):
@@ -216,27 +216,23 @@ def executed_actions(demo: dict, max_steps: int | None) -> np.ndarray:
     return out
 
 
-class DaggerDriver:
+class DaggerDriver(BaseAgent):
     """DAgger's data collection as an agent: the ``learner`` (an ``agent=rl`` policy) drives
     and the ``expert`` labels. Both see every percept (the expert keeps its own map along the
     learner's path); each step executes the learner's action, or with probability ``mix`` the
     expert's, and :attr:`last_label` is the expert's choice there."""
 
-    uses_beta = False
-    needs_truth = False
-
     def __init__(self, expert, learner, mix: float):
         self.expert, self.learner, self.mix = expert, learner, float(mix)
-        self.uses_maps = bool(getattr(expert, "uses_maps", False))
-        self.name = f"{getattr(expert, 'name', 'expert')}_dagger"
+        self.uses_maps = bool(expert.uses_maps)
+        self.name = f"{expert.name}_dagger"
         self._rng = np.random.default_rng(0)
         self.last_label: int | None = None
         self.last_info = None
 
     def seed(self, seed: int) -> None:
         for a in (self.expert, self.learner):
-            if hasattr(a, "seed"):
-                a.seed(seed)
+            a.seed(seed)
         self._rng = np.random.default_rng(seed + 1)
 
     def reset(self, task, camera) -> None:
@@ -250,5 +246,5 @@ class DaggerDriver:
         action = label if self._rng.random() < self.mix else mine
         self.learner._prev_action = int(action)  # the learner observes what was executed
         self.last_label = int(label)
-        self.last_info = getattr(self.expert, "last_info", None)
+        self.last_info = self.expert.last_info
         return action
