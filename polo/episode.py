@@ -38,12 +38,12 @@ AGENT_MEMBERS = ("name", "uses_maps", "uses_beta", "needs_truth", "last_info", "
                  "set_truth", "act")
 
 
-def check_agent(agent) -> None:
-    """Raise a one-line :class:`polo.errors.ConfigError` naming the members of the
-    :class:`polo.types.Agent` protocol that ``agent`` lacks."""
+def check_agent(agent, key: str = "agent") -> None:
+    """Raise a one-line :class:`polo.errors.ConfigError` (on config ``key``) naming the members
+    of the :class:`polo.types.Agent` protocol that ``agent`` lacks."""
     missing = [m for m in AGENT_MEMBERS if not hasattr(agent, m)]
     if missing:
-        raise ConfigError("agent", f"{type(agent).__name__} lacks {', '.join(missing)} of the "
+        raise ConfigError(key, f"{type(agent).__name__} lacks {', '.join(missing)} of the "
                           "Agent protocol (subclass polo.types.BaseAgent for the defaults)")
 
 

@@ -54,11 +54,13 @@ def safe_name(episode_id: str) -> str:
 
 
 class RunDirLock:
-    """Advisory exclusive lock on ``<run dir>/.lock`` (``fcntl.flock``; released when the
-    process ends, however it ends). A second process on the same run dir gets a one-line error."""
+    """Advisory exclusive lock on ``<run dir>/<name>`` (``fcntl.flock``; released when the
+    process ends, however it ends). A second process on the same run dir (``what``: on the same
+    shard of it) gets a one-line error."""
 
-    def __init__(self, run_dir: Path):
-        self.path = Path(run_dir) / ".lock"
+    def __init__(self, run_dir: Path, name: str = ".lock", what: str = "this run dir"):
+        self.path = Path(run_dir) / name
+        self.what = what
         self._fd: int | None = None
 
     def acquire(self) -> None:
@@ -72,7 +74,7 @@ class RunDirLock:
             os.close(fd)
             if exc.errno in (errno.EAGAIN, errno.EACCES, errno.EWOULDBLOCK):
                 raise RunDirBusy(f"{display_path(self.path.parent)}: another process (pid "
-                                f"{other}) is running in this run dir; wait for it or choose "
+                                f"{other}) is running in {self.what}; wait for it or choose "
                                 "another hydra.run.dir") from None
             raise
         os.ftruncate(fd, 0)
@@ -110,6 +112,29 @@ def results_write_error(path: Path, exc: OSError) -> PoloError:
            errno.EPERM: "permission denied"}.get(exc.errno, exc.strerror or str(exc))
     return PoloError(f"cannot write results to {display_path(path)}: {why} (episodes already "
                      "written are kept; free space or fix permissions and re-run to resume)")
+
+
+class ShardDir:
+    """A directory of per-episode files that the shard jobs of one run share (datagen's pairs,
+    demos' files): each job holds the lock of its shard (``.lock-J-of-K``) while it runs, so
+    two processes never write the same shard's files, and an unwritable or busy directory is one
+    line. Use as a context manager around the job."""
+
+    def __init__(self, path: str | Path, *, shard: int = 0, num_shards: int = 1):
+        self.path = Path(path)
+        self._lock = RunDirLock(self.path, f".lock-{int(shard)}-of-{int(num_shards)}",
+                                f"shard {int(shard)} of {int(num_shards)} of this dir")
+
+    def __enter__(self) -> ShardDir:
+        try:
+            self.path.mkdir(parents=True, exist_ok=True)
+            self._lock.acquire()
+        except OSError as exc:
+            raise results_write_error(self.path, exc) from None
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._lock.release()
 
 
 class RunDir:

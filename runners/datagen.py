@@ -34,6 +34,7 @@ from polo.learning.datagen import (
     rollout_agents,
     scorer_params,
 )
+from polo.rundir import ShardDir
 from polo.scoring.polo import check_delta_above_prior
 
 log = logging.getLogger(__name__)
@@ -174,9 +175,10 @@ class DatagenRunner:
 
     def run(self) -> dict:
         summary = {}
-        for split, count in self.splits.items():
-            summary[split] = self._run_split(split, count)
-        (self.output_dir / "datagen_summary.json").write_text(json.dumps(summary, indent=1))
+        with ShardDir(self.output_dir, shard=self.shard, num_shards=self.num_shards):
+            for split, count in self.splits.items():
+                summary[split] = self._run_split(split, count)
+            (self.output_dir / "datagen_summary.json").write_text(json.dumps(summary, indent=1))
         return summary
 
     def _run_split(self, split: str, count: int) -> dict:

@@ -56,7 +56,7 @@ from polo.rl.demo_runs import (
 )
 from polo.rl.demos import DaggerDriver, demo_files
 from polo.rl.obs import ObsSpec
-from polo.rundir import safe_name
+from polo.rundir import ShardDir, safe_name
 
 log = logging.getLogger(__name__)
 
@@ -211,8 +211,10 @@ class DemosRunner:
         return summary
 
     def run(self) -> dict:
-        if self.replay_from is not None:
-            return self.run_replay()
+        with ShardDir(self.output_dir, shard=self.shard, num_shards=self.num_shards):
+            return self.run_replay() if self.replay_from is not None else self.run_record()
+
+    def run_record(self) -> dict:
         eps = self.sim.episodes("train", self.episodes)
         if self.start == "near_goal":
             eps = near_goal_episodes(self.sim, eps, self.near_goal_distance)

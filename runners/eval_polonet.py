@@ -2,7 +2,9 @@
 
 Rows: one per checkpoint in ``checkpoints`` (keys ``polonet``, ``wo_skip``, ``wo_augment`` are
 the paper's rows POLoNet, w/o skip connections, w/o data augmentation; other keys are shown as
-they are). Rows whose checkpoint is null or missing are reported as such, except the first.
+they are). A row whose checkpoint is null is reported as skipped, and one whose file fails to load
+as such, except the first: its null is the shipped network (the scorer's rule), its failure an
+error.
 
 * MAE: mean |prediction - exact| over the labelled cells of the test pairs, per channel and both,
   in *normalised label units* (labels divided by the per-channel ``label_scale`` of the first
@@ -34,6 +36,7 @@ import numpy as np
 import torch
 
 from polo.errors import ConfigError, DataFileError, check_range
+from polo.learning.checkpoint import resolve_checkpoint
 from polo.learning.data import open_split
 from polo.learning.evaluation import evaluate_pairs, markdown, summary_metrics
 from polo.learning.precision import resolve as resolve_precision
@@ -50,7 +53,9 @@ class EvalPolonetRunner:
 
     Args:
         data_dir: datagen output directory.
-        checkpoints: row name -> polonet-v1 checkpoint path (null: row skipped).
+        checkpoints: row name -> polonet-v1 checkpoint, as the scorer's ``checkpoint`` names it
+            (a bare name: a file of ``polo/assets/polonet``); null: row skipped, except the
+            first row's, which is then the shipped network.
         output_dir: run directory for the tables.
         split: which split to evaluate (test).
         betas, lambdas: decision-regret grid.
@@ -69,7 +74,8 @@ class EvalPolonetRunner:
                  max_pairs: int | None, device: str, num_threads: int | None, precision: str,
                  sample_candidates: int, metrics_path: str | None, seed: int, paper: dict,
                  config: dict | None = None):
-        checkpoints = dict(checkpoints or {})
+        checkpoints = {k: resolve_checkpoint(v) if v or i == 0 else None
+                       for i, (k, v) in enumerate(dict(checkpoints or {}).items())}
         rows = dict((paper or {}).get("rows") or {})
         if any(not isinstance(r, dict) or "name" not in r for r in rows.values()):
             raise ConfigError("runner.paper.rows", "each row needs a name (and the paper's mae)")

@@ -243,6 +243,46 @@ def test_a_second_process_cannot_append_to_a_running_dir(tmp_path):
     RunDirLock(tmp_path).acquire()  # free again once released
 
 
+def test_the_shard_jobs_of_datagen_and_demos_lock_their_own_shard(tmp_path):
+    from types import SimpleNamespace as NS
+
+    from polo.rundir import ShardDir
+    from polo.testing import make
+    from polo.types import BaseAgent
+
+    with ShardDir(tmp_path / "d", shard=0, num_shards=2):
+        with pytest.raises(PoloError, match=r"another process .* in shard 0 of 2 of this dir"):
+            ShardDir(tmp_path / "d", shard=0, num_shards=2).__enter__()
+        with ShardDir(tmp_path / "d", shard=1, num_shards=2):  # another shard runs beside it
+            pass
+        # the runners take it before anything else (no simulator is needed to be refused)
+        class Sums:  # what datagen asks of its scorer before it runs
+            def sums(self, grid, cand):
+                raise AssertionError("not reached")
+
+        class Agent(BaseAgent):
+            name = "a"
+
+            def reset(self, task, camera):
+                pass
+
+            def act(self, percept):
+                raise AssertionError("not reached")
+
+        agent = Agent()
+        for node, kw in (("runner=datagen", {"scorer": Sums(), "agents": {"a": agent},
+                                             "splits": {"train": 1}, "sim": None,
+                                             "agent_cycle": None}),
+                         ("runner=demos", {"agents": {"a": agent}, "experts": ["a"],
+                                           "sim": NS(camera=NS(max_depth=10.0))})):
+            runner = make("runner", [node, "runner.num_shards=2"], detector=None, mapper=None,
+                          output_dir=str(tmp_path / "d"), **kw)
+            with pytest.raises(PoloError, match="shard 0 of 2"):
+                runner.run()
+    with ShardDir(tmp_path / "d", shard=0, num_shards=2):  # free again once left
+        pass
+
+
 # -- 6, 7, 13. the entry point: one line per error, one line at the end --------------------------
 def test_entry_point_errors_are_one_line_and_a_run_ends_with_a_summary(tmp_path):
     ok = _cli(*FAST, "runner.episodes=1", "sim.backend=raycast", f"hydra.run.dir={tmp_path}/r",

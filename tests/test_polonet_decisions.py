@@ -39,7 +39,9 @@ class _FakeScorer:
 
 
 def _datagen(**kw):
-    class _Agent:
+    from polo.types import BaseAgent
+
+    class _Agent(BaseAgent):
         def act(self, p):
             return 0
 

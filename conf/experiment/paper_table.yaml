@@ -39,7 +39,7 @@ hydra:
 runner:
   # a row's run dir starts from its committed records (same config, e.g. unsharded), so a new
   # machine resumes the published table instead of starting over; missing = from scratch
-  seed_records: docs/results/test200/episodes_${hydra:runtime.choices.row}.jsonl.gz
+  seed_records: ${paths.results}/test200/episodes_${hydra:runtime.choices.row}.jsonl.gz
   split: test
   episodes: 200     # the paper's test set: 200 episodes over 12 houses
   progress: false   # one bar per job interleaves badly in a sweep; episodes.jsonl shows progress

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from polo.episode import episode_seed
+from polo.episode import check_agent, episode_seed
 from polo.errors import ConfigError
 from polo.learning.features import (
     navigable_cells,
@@ -64,8 +64,7 @@ def rollout_agents(agents, agent_cycle: list[str] | None) -> list:
     if not agent_list:
         raise ConfigError("runner.agents", "need at least one agent to drive the rollouts")
     for a in agent_list:
-        if not hasattr(a, "act") or not hasattr(a, "reset"):
-            raise ConfigError("runner.agents", f"{type(a).__name__} is not an agent")
+        check_agent(a, "runner.agents")
     return agent_list
 
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from polo.episode import run_episode
+from polo.episode import check_agent, run_episode
 from polo.errors import ConfigError, DataFileError, check_range
 from polo.provenance import code_version
 from polo.results import write_text_atomic
@@ -45,12 +45,11 @@ def check_experts(agents: dict, experts: list[str], mapper) -> dict:
         raise ConfigError("runner.experts", f"{experts} names an expert twice")
     for k in experts:
         a = agents[k]
-        if not hasattr(a, "act") or not hasattr(a, "reset"):
-            raise ConfigError(f"runner.agents.{k}", f"{type(a).__name__} is not an agent")
-        if getattr(a, "needs_truth", False):
+        check_agent(a, f"runner.agents.{k}")
+        if a.needs_truth:
             raise ConfigError(f"runner.agents.{k}", "is privileged (sees the ground truth); "
                               "demonstrations come from agents that see what the robot sees")
-        if getattr(a, "uses_maps", False) and mapper is None:
+        if a.uses_maps and mapper is None:
             raise ConfigError("runner.mapper", f"expert {k!r} needs a mapper")
         scorer = getattr(a, "scorer", None)
         if scorer is not None and mapper is not None and hasattr(scorer, "delta"):
