@@ -10,7 +10,7 @@ data_dir: ${paths.polonet_data}  # datagen output dir (its test/ split is used)
 output_dir: ${hydra:runtime.output_dir}
 split: test
 checkpoints:                                  # row -> polonet-v1 checkpoint (null: row skipped)
-  polonet: ${protocol.polonet_checkpoint}     # POLoNet: the scorer's network (null = the shipped one)
+  polonet: polonet.pt                         # POLoNet: a bare name is a file of polo/assets/polonet
   wo_skip: null                               # w/o skip connections (model=unet_noskip)
   wo_augment: null                            # w/o data augmentation (data.augment=false)
 betas: [1.0, 3.0, 5.0]
