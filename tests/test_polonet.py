@@ -204,6 +204,12 @@ def test_checkpoint_knows_the_ray_set_of_its_labels(tmp_path):
     assert resolve_checkpoint(None) == DEFAULT_CHECKPOINT
     assert resolve_checkpoint(str(new)) == str(new)
     assert resolve_checkpoint("not_shipped.pt") == "not_shipped.pt"
+    # runner=eval_polonet names its rows' files as the scorer does: the first row's null is the
+    # shipped network, the others' null a skipped row
+    ev = make("runner", ["runner=eval_polonet"], data_dir=str(tmp_path), output_dir=str(tmp_path),
+              checkpoints={"polonet": None, "wo_skip": None, "mine": "polonet.pt"})
+    assert ev.checkpoints == {"polonet": DEFAULT_CHECKPOINT, "wo_skip": None,
+                              "mine": DEFAULT_CHECKPOINT}
 
 
 def test_label_config_of_a_split_must_be_one(tmp_path):

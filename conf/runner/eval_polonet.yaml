@@ -9,8 +9,8 @@ _target_: runners.eval_polonet.EvalPolonetRunner
 data_dir: ${paths.polonet_data}  # datagen output dir (its test/ split is used)
 output_dir: ${hydra:runtime.output_dir}
 split: test
-checkpoints:                                  # row -> polonet-v1 checkpoint (null: row skipped)
-  polonet: polonet.pt                         # POLoNet: a bare name is a file of polo/assets/polonet
+checkpoints:                                  # row -> polonet-v1 checkpoint (a bare name: of polo/assets/polonet; null: row skipped, except the first)
+  polonet: null                               # POLoNet; null = the shipped network, as scorer=polonet's null
   wo_skip: null                               # w/o skip connections (model=unet_noskip)
   wo_augment: null                            # w/o data augmentation (data.augment=false)
 betas: [1.0, 3.0, 5.0]
