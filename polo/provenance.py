@@ -68,6 +68,7 @@ NEUTRAL_KEYS = {
     "agent.scorer.column_prob": "max",
     "mapper.checked_for_good": None,
     "mapper.checked_rule": "floor",
+    "mapper.unsupported_goal": "checked",
     "agent.spent_gain": None,
     "agent.spent_radius": 0.75,
     "planner.fine_clearance": False,

@@ -262,6 +262,39 @@ def test_goal_detection_raises_and_negative_evidence_lowers():
     assert p > 0.5 and 1.0 <= xyz[0] <= 2.0 and xyz[2] < 0.8
 
 
+def test_a_goal_seen_while_the_receptacle_is_missed_is_no_evidence_under_ignore():
+    """"X on Y" with a frame that missed the receptacle: the goal pixels lack support.
+    ``unsupported_goal=checked`` counts them as a surface seen without the goal (lowered);
+    ``ignore`` leaves the voxels they hit unchanged that frame, while the rest of the surface is
+    still checked; a supported detection raises the voxels under both."""
+    scene = _table_scene()
+    pose = Pose(0.2, 0.0, 0.0)
+    obs = scene.render(pose, CAM)
+    on_table = obs.instance_ids == 10
+    cols = np.arange(obs.depth.shape[1])
+    goal_px = on_table & (np.abs(cols - obs.depth.shape[1] // 2) <= 3)[None, :]
+    assert goal_px.sum() > 10
+    missed = Detection(goal_px.astype(np.float32) * 0.9, np.zeros_like(obs.depth))
+    both = Detection(goal_px.astype(np.float32) * 0.9, on_table.astype(np.float32))
+    out = {}
+    for rule in ("checked", "ignore"):
+        m = small_mapper(unsupported_goal=rule)
+        m.reset(pose, CAM, None)
+        m.update(obs, missed)
+        rel = m.log_odds_prob_relative
+        hit = np.unique(m._hit_vox[goal_px.reshape(-1)])
+        hit = hit[hit >= 0]
+        out[rule] = rel.reshape(-1)[hit]
+        near = _top_voxels(m, x1=1.35)
+        assert near.size > 20 and (near <= m.l0 + 1e-6).all()  # the rest of the top: checked
+        m.update(obs, both)
+        assert (m.log_odds_prob_relative.reshape(-1)[hit] > 1.0).all()
+    assert (out["checked"] < 0.0).all()
+    assert (out["ignore"] == 0.0).all()
+    with pytest.raises(ConfigError, match="unsupported_goal"):
+        small_mapper(unsupported_goal="drop")
+
+
 def test_table_top_from_far_rises_then_falls_after_close_look():
     scene = _table_scene()
     far, near = Pose(-2.5, 0.0, 0.0), Pose(0.3, 0.0, 0.0)

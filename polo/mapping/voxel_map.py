@@ -63,6 +63,12 @@ class Voxel3DMapper(MapViews):
             carves from the camera (exact, slower).
         carve_spacing: ray spacing (in voxels) up to which a coarser level alone carves.
         likelihood: the ``p(v|o_t) = g(s_goal, s_recp, d)`` model (mapper.likelihood).
+        checked_for_good, checked_rule: the permanent check of a surface (see ``checked_rule``
+            below).
+        unsupported_goal: what a goal detection (score >= ``goal_evidence``) with no receptacle
+            pixel within ``goal_support_px`` says: ``checked``, a surface seen without the goal
+            (the "X on Y" rule taken literally); ``ignore``, nothing this frame: the frame
+            missed the receptacle, which says nothing of the goal on it.
     """
 
     def __init__(
@@ -93,6 +99,7 @@ class Voxel3DMapper(MapViews):
         likelihood,
         checked_for_good: float | None,
         checked_rule: str,
+        unsupported_goal: str,
     ):
         k = "mapper."
         check_range(k + "voxel_size", voxel_size, 0.005, 1.0)
@@ -163,6 +170,8 @@ class Voxel3DMapper(MapViews):
         # detector's misses on the goal itself.
         check_choice(k + "checked_rule", checked_rule, ("floor", "no_far_raise", "seen_close"))
         self.checked_rule = str(checked_rule)
+        check_choice(k + "unsupported_goal", unsupported_goal, ("checked", "ignore"))
+        self.unsupported_goal = str(unsupported_goal)
         self.dl_max = float(logit(p_max)) - self.l0
         self.dl_cap = float(logit(min(no_goal_cap, 1 - 1e-12))) - self.l0
         self.goal_evidence = float(goal_evidence)
@@ -310,18 +319,31 @@ class Voxel3DMapper(MapViews):
             return
         s_goal = np.asarray(detection.s_goal, np.float32)
         s_recp = np.asarray(detection.s_recp, np.float32)
+        skipped = None
         if self.goal_support_px > 0:
             # "find X on Y": a goal pixel is evidence only next to a receptacle pixel (the object
-            # rests on it); an X elsewhere counts as a checked surface without the goal
+            # rests on it); an X elsewhere counts as a checked surface without the goal, or
+            # (unsupported_goal=ignore) as no evidence at all this frame
             k = 2 * self.goal_support_px + 1
             support = ndimage.maximum_filter(s_recp, size=k, mode="constant")
-            s_goal = np.where(support >= self.goal_evidence, s_goal, 0.0).astype(np.float32)
+            unsupported = support < self.goal_evidence
+            if self.unsupported_goal == "ignore":
+                # the voxels such a pixel hits learn nothing this frame (a thin object shares
+                # its voxel with the surface around it, whose pixels would count as a miss)
+                skip = (unsupported & (s_goal >= self.goal_evidence)).reshape(-1)
+                if skip.any():
+                    skipped = self._hit_vox[skip]
+                    skipped = np.unique(skipped[skipped >= 0])
+            s_goal = np.where(unsupported, 0.0, s_goal).astype(np.float32)
         s_goal = s_goal.reshape(-1)
         s_recp = s_recp.reshape(-1)
         dist = depth * self._ray_norm  # Euclidean camera-to-hit distance
         vox, sg, sr, dd = K.aggregate_hits(
             self._hit_vox, s_goal, s_recp, dist, self._hkeys, self._hidx
         )
+        if skipped is not None and skipped.size:
+            keep = ~np.isin(vox, skipped)
+            vox, sg, sr, dd = vox[keep], sg[keep], sr[keep], dd[keep]
         if vox.shape[0] == 0:
             return
         like = self.likelihood
