@@ -115,11 +115,20 @@ def test_ctrl_c_ends_in_one_line_and_keeps_the_episodes_written(tmp_path, sig, c
                              f"hydra.run.dir={tmp_path}"], cwd=ROOT, env=env,
                             stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
     records = tmp_path / "episodes.jsonl"
-    deadline = time.time() + 180
-    while time.time() < deadline and not (records.exists() and records.read_text().count("\n")):
-        time.sleep(0.2)
-    proc.send_signal(getattr(signal, sig))
-    _, err = proc.communicate(timeout=60)
+    deadline = time.time() + 300
+    try:
+        while time.time() < deadline and not (records.exists()
+                                              and records.read_text().count("\n")):
+            assert proc.poll() is None, proc.stderr.read()[-2000:]
+            time.sleep(0.2)
+        # the signal lands in the episode loop, never in start-up (imports, numba's compile)
+        assert records.exists(), "no episode written in 300 s"
+        proc.send_signal(getattr(signal, sig))
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
     assert proc.returncode == code, err[-2000:]
     assert "Traceback" not in err and err.strip().splitlines()[-1].startswith(says)
     kept = [ln for ln in records.read_text().splitlines() if ln.strip()]
