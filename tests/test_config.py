@@ -113,7 +113,10 @@ def test_ctrl_c_ends_in_one_line_and_keeps_the_episodes_written(tmp_path, sig, c
     proc = subprocess.Popen([sys.executable, "run.py", "agent=random", "runner.episodes=200",
                              "runner.max_steps=200", "runner.progress=false",
                              f"hydra.run.dir={tmp_path}"], cwd=ROOT, env=env,
-                            stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+                            stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True,
+                            # as from a terminal: a shell's background job starts with SIGINT
+                            # ignored, and Python then never raises KeyboardInterrupt
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     records = tmp_path / "episodes.jsonl"
     deadline = time.time() + 300
     try:
