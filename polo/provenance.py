@@ -69,6 +69,7 @@ NEUTRAL_KEYS = {
     "mapper.checked_for_good": None,
     "mapper.checked_rule": "floor",
     "mapper.unsupported_goal": "checked",
+    "mapper.detected_miss_scale": 1.0,
     "agent.spent_gain": None,
     "agent.spent_radius": 0.75,
     "planner.fine_clearance": False,

@@ -295,6 +295,37 @@ def test_a_goal_seen_while_the_receptacle_is_missed_is_no_evidence_under_ignore(
         small_mapper(unsupported_goal="drop")
 
 
+def test_a_miss_on_a_voxel_that_had_a_goal_detection_weighs_detected_miss_scale():
+    scene = _table_scene()
+    pose = Pose(0.2, 0.0, 0.0)
+    obs = scene.render(pose, CAM)
+    on_table = (obs.instance_ids == 10).astype(np.float32)
+    found = Detection(on_table * 0.9, on_table)
+    miss = Detection(np.zeros_like(on_table), on_table)
+    step, ok = {}, None
+    for scale in (1.0, 0.1):
+        m = small_mapper(detected_miss_scale=scale)
+        m.reset(pose, CAM, None)
+        m.update(obs, found)
+        before = m.log_odds_prob_relative.copy()
+        m.update(obs, miss)
+        step[scale] = m.log_odds_prob_relative - before
+        good = (before > 1.0) & (m.log_odds_prob_relative > m.dl_min)  # detected, not clamped
+        ok = good if ok is None else ok & good
+    lower = ok & (step[1.0] < 0)  # the close part of the top: a miss lowers it
+    assert lower.sum() > 20
+    assert step[0.1][lower] == pytest.approx(0.1 * step[1.0][lower], rel=1e-4, abs=1e-5)
+    raise_ = ok & (step[1.0] > 0)  # the far part, raised as a receptacle: unchanged
+    assert raise_.sum() > 5 and np.array_equal(step[0.1][raise_], step[1.0][raise_])
+    # a surface that never showed the goal is checked as before
+    m = small_mapper(detected_miss_scale=0.1)
+    m.reset(pose, CAM, None)
+    m.update(obs, miss)
+    assert (_top_voxels(m, x1=1.35) < m.l0).all()
+    with pytest.raises(ConfigError, match="detected_miss_scale"):
+        small_mapper(detected_miss_scale=0.0)
+
+
 def test_table_top_from_far_rises_then_falls_after_close_look():
     scene = _table_scene()
     far, near = Pose(-2.5, 0.0, 0.0), Pose(0.3, 0.0, 0.0)

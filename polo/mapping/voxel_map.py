@@ -69,6 +69,10 @@ class Voxel3DMapper(MapViews):
             pixel within ``goal_support_px`` says: ``checked``, a surface seen without the goal
             (the "X on Y" rule taken literally); ``ignore``, nothing this frame: the frame
             missed the receptacle, which says nothing of the goal on it.
+        detected_miss_scale: factor in (0, 1] on the negative evidence a frame without a goal
+            detection gives a voxel that has had one: a detector that finds the goal in a
+            fraction q of its close views makes such a miss worth about log(1 - q), far less
+            than the likelihood's close miss of a surface (1.0: the likelihood's own weight).
     """
 
     def __init__(
@@ -100,6 +104,7 @@ class Voxel3DMapper(MapViews):
         checked_for_good: float | None,
         checked_rule: str,
         unsupported_goal: str,
+        detected_miss_scale: float,
     ):
         k = "mapper."
         check_range(k + "voxel_size", voxel_size, 0.005, 1.0)
@@ -172,6 +177,8 @@ class Voxel3DMapper(MapViews):
         self.checked_rule = str(checked_rule)
         check_choice(k + "unsupported_goal", unsupported_goal, ("checked", "ignore"))
         self.unsupported_goal = str(unsupported_goal)
+        check_range(k + "detected_miss_scale", detected_miss_scale, 0, 1, lo_open=True)
+        self.detected_miss_scale = float(detected_miss_scale)
         self.dl_max = float(logit(p_max)) - self.l0
         self.dl_cap = float(logit(min(no_goal_cap, 1 - 1e-12))) - self.l0
         self.goal_evidence = float(goal_evidence)
@@ -214,8 +221,10 @@ class Voxel3DMapper(MapViews):
         self._colarg = np.full((self.ny, self.nx), -1, np.int16)
         self._checked = np.zeros(self.nz * self.ny * self.nx, np.bool_)  # checked_for_good flags
         # checked_rule "seen_close": voxels that ever had a goal detection (never checked again)
+        # (and for detected_miss_scale < 1: the voxels whose misses weigh less)
         self._goal_seen = (np.zeros(self.nz * self.ny * self.nx, np.bool_)
-                           if self.checked_rule == "seen_close" else None)
+                           if self.checked_rule == "seen_close" or self.detected_miss_scale < 1
+                           else None)
         self._bbox = np.array([self.ny, -1, self.nx, -1], np.int64)
         self._camera = camera
         self.task = task
@@ -365,6 +374,10 @@ class Voxel3DMapper(MapViews):
             self._checked[vox[close & ~self._goal_seen[vox]]] = True
             held = self._checked[vox]
             delta = np.where(held & (delta > 0), 0.0, delta)
+        if self.detected_miss_scale < 1:
+            self._goal_seen[vox[~no_goal]] = True
+            soft = self._goal_seen[vox] & no_goal & (delta < 0)
+            delta = np.where(soft, delta * self.detected_miss_scale, delta)
         K.apply_prob(
             self._dprob.reshape(-1),
             vox,
