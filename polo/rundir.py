@@ -87,6 +87,18 @@ class RunDirLock:
             self._fd = None
 
 
+def lock_dir(path: Path, name: str = ".lock", what: str = "this run dir") -> RunDirLock:
+    """Create ``path`` and take its lock ``name`` (:class:`RunDirLock`); a busy or unwritable
+    dir is one line."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        lock = RunDirLock(path, name, what)
+        lock.acquire()
+    except OSError as exc:
+        raise results_write_error(path, exc) from None
+    return lock
+
+
 def other_code_line(where: str, done: list[dict], mine: str, *, seeded: bool) -> str:
     """Why a run dir holding episodes of other code is refused, and the three ways on: run the
     commit that wrote them (a git worktree), start afresh, or mix them."""
@@ -122,19 +134,17 @@ class ShardDir:
 
     def __init__(self, path: str | Path, *, shard: int = 0, num_shards: int = 1):
         self.path = Path(path)
-        self._lock = RunDirLock(self.path, f".lock-{int(shard)}-of-{int(num_shards)}",
-                                f"shard {int(shard)} of {int(num_shards)} of this dir")
+        self.shard, self.num_shards = int(shard), int(num_shards)
+        self._lock: RunDirLock | None = None
 
     def __enter__(self) -> ShardDir:
-        try:
-            self.path.mkdir(parents=True, exist_ok=True)
-            self._lock.acquire()
-        except OSError as exc:
-            raise results_write_error(self.path, exc) from None
+        self._lock = lock_dir(self.path, f".lock-{self.shard}-of-{self.num_shards}",
+                              f"shard {self.shard} of {self.num_shards} of this dir")
         return self
 
     def __exit__(self, *exc) -> None:
-        self._lock.release()
+        if self._lock is not None:
+            self._lock.release()
 
 
 class RunDir:
@@ -161,12 +171,7 @@ class RunDir:
 
     def lock(self) -> None:
         """Create the dir and take its lock (a busy or unwritable dir is one line)."""
-        try:
-            self.path.mkdir(parents=True, exist_ok=True)
-            self._lock = RunDirLock(self.path)
-            self._lock.acquire()
-        except OSError as exc:
-            raise results_write_error(self.path, exc) from None
+        self._lock = lock_dir(self.path)
 
     def release(self) -> None:
         if self._lock is not None:

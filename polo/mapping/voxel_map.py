@@ -362,20 +362,20 @@ class Voxel3DMapper(MapViews):
             p = np.clip(like(sg, sr, dd, self.p0), 1e-9, 1 - 1e-9)
             delta = logit(p) - self.l0
         no_goal = sg < self.goal_evidence
+        if self._goal_seen is not None:
+            self._goal_seen[vox[~no_goal]] = True
         if self.checked_for_good is not None and self.checked_rule == "no_far_raise":
             self._checked[vox[~no_goal]] = False
             held = self._checked[vox]
             delta = np.where(held & (delta > 0), 0.0, delta)
             self._checked[vox[no_goal & (delta < 0) & (dd <= self.checked_for_good)]] = True
         elif self.checked_for_good is not None and self.checked_rule == "seen_close":
-            self._goal_seen[vox[~no_goal]] = True
             self._checked[vox[~no_goal]] = False
             close = no_goal & (dd <= self.checked_for_good)
             self._checked[vox[close & ~self._goal_seen[vox]]] = True
             held = self._checked[vox]
             delta = np.where(held & (delta > 0), 0.0, delta)
         if self.detected_miss_scale < 1:
-            self._goal_seen[vox[~no_goal]] = True
             soft = self._goal_seen[vox] & no_goal & (delta < 0)
             delta = np.where(soft, delta * self.detected_miss_scale, delta)
         K.apply_prob(
