@@ -62,6 +62,7 @@ NEUTRAL_KEYS = {
     "agent.approach_reach": None,
     "agent.detection_target": None,
     "agent.approach_sources": "any",
+    "agent.confirm_stop": None,
     "sim.success_cells": "navigable",
     "agent.scorer.elevation_deg": None,
     "agent.scorer.floor_is_obstacle": True,
@@ -74,6 +75,8 @@ NEUTRAL_KEYS = {
     "agent.spent_radius": 0.75,
     "planner.fine_clearance": False,
     "agent.planner.fine_clearance": False,
+    "planner.tight_speed": None,
+    "agent.planner.tight_speed": None,
 }
 
 

@@ -159,7 +159,7 @@ GROUPS: dict[str, list[str]] = {
     "stall_val100_polonet": [r"agent=polonet .*stall_ablation_val100"],
     "stall_val100": [r"stall_ablation_val100"],
     "stall_gt": [r"stall_ablation .*detector=gt"],
-    "stall": [r"stall_ablation"],
+    "stall": [r"stall_ablation", r"scripts/give_up\.py"],
 }
 
 # Placeholders the text leaves to the reader, filled with what the group made.

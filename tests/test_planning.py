@@ -192,3 +192,34 @@ def test_fine_clearance_pools_the_fine_free_cells_and_checks_steps_on_them():
     blocked_ahead[iy - 1: iy + 2, ix - 1: ix + 2] = False
     a, v = choose_action(field, pm.grid, pose, clearance=(blocked_ahead, pm.fine_grid))
     assert a != Action.MOVE_FORWARD or not math.isfinite(v)
+
+
+@pytest.mark.parametrize("fine_clearance", [False, True])
+def test_tight_speed_keeps_a_passage_narrower_than_the_margin_at_a_cost(fine_clearance):
+    """A 0.40 m corridor clears the robot's 0.17 m disc but not disc + 3 cm margin: with the hard
+    margin (``tight_speed`` null) room B is cut off; with ``tight_speed`` its cells are free at
+    that speed, so B is reachable and the 2 m corridor costs 1 / speed per metre. In the open
+    1 m doorway room the fields agree: paths keep the margin where it costs nothing."""
+    nav, g = _corridor(0.40)
+    start, goal = Pose(1.2, 2.0, 0.0), np.array([[5.0, 2.0]])
+
+    def cost(speed, nav=nav, start=start, goal=goal):
+        pl = make("planner", resolution=0.1, fine_clearance=fine_clearance, tight_speed=speed)
+        pm = pl.planning_map(nav, g, np.ones_like(nav), start)
+        d = pl.distance_field(pm, pl.sources_near(pm, goal, 0.3))
+        return float(d[pm.grid.world_to_cell(start.x, start.y)])
+
+    assert math.isinf(cost(None))
+    fast, slow = cost(1.0), cost(0.25)
+    assert 3.0 < fast < 4.5  # straight along the corridor: 3.8 m less the goal's 0.3 m
+    assert slow > fast + 2.0 / 0.25 - 2.0 - 0.5  # the corridor's 2 m at a quarter of the speed
+    nav, g = _room()
+    door = [cost(s, nav=nav, start=Pose(1.0, 1.0, 0.0)) for s in (None, 0.25)]
+    assert abs(door[0] - door[1]) < 0.05
+
+
+def test_tight_speed_out_of_range_is_one_line():
+    from polo.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="tight_speed"):
+        make("planner", tight_speed=0.0)

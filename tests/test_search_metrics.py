@@ -147,3 +147,33 @@ def test_the_trace_records_every_selection_and_what_it_observed(tmp_path):
     r = subprocess.run([sys.executable, "scripts/trace_calibration.py", str(plain)], cwd=ROOT,
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 2 and "runner.trace=true" in r.stderr
+
+
+def test_give_up_counterfactual_ends_exhausted_searches_only(tmp_path):
+    """``scripts/give_up.py``: a search that stays flat with the floor explored is ended N steps
+    into the flat stretch (its late success lost, its stall gone); a trapped one (half the floor)
+    and a quick success are left as recorded."""
+    import gzip
+    import json
+
+    from polo.tools.give_up import cut_step, give_up, main
+
+    def rec(curve, steps, success):
+        return {"explored_curve": curve, "floor_area": 100.0, "steps": steps, "success": success}
+
+    rise = list(np.linspace(0, 99, 101))
+    exhausted = rec(rise + [99.0] * 1149, 1250, 1.0)  # found at the end, after 1,149 flat steps
+    trapped = rec(list(np.linspace(0, 50, 101)) + [50.0] * 1149, 1250, 0.0)
+    quick = rec(rise[:60], 60, 1.0)
+    assert cut_step(exhausted, 299) == 99 + 299  # the stretch begins where the rise gains < 1 m²
+    assert cut_step(trapped, 299) is None and cut_step(quick, 299) is None
+    g = give_up([exhausted, trapped, quick], 299)
+    assert (g["success"], g["success_cut"], g["stalled"], g["stalled_cut"], g["ended"]) == \
+        (2, 1, 2, 1, 1)
+    with gzip.open(tmp_path / "episodes_row.jsonl.gz", "wt") as f:
+        for r in (exhausted, trapped, quick):
+            f.write(json.dumps(r) + "\n")
+    assert main([str(tmp_path), "--steps", "299", "--out", str(tmp_path / "g.md")]) == 0
+    assert "| row | 3 | 2 | 2 | 1 / 1 (1) / 1 |" in (tmp_path / "g.md").read_text()
+    assert main([str(tmp_path), "--steps", "x"]) == 2
+    assert main([str(tmp_path / "none")]) == 2

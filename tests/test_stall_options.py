@@ -765,3 +765,47 @@ def test_a_confident_detection_on_the_receptacle_is_a_found_goal(score, support,
     near = Pose(float(point[0]) - 0.7, float(point[1]), 0.0)
     assert _act(ag, maps, near).mode == "stop"
     assert make("agent", ["agent=fbe"]).detection_target is None
+
+
+def test_confirm_stop_waits_for_a_detection_of_the_found_goal():
+    """``agent.confirm_stop``: within reach of a found voxel the agent STOPs on a frame whose
+    detector scores a goal pixel at it; frames without one make it turn to look (mode
+    ``confirm``), and after ``confirm_stop`` of them the target is set aside and not approached
+    again while it is held, although its p stays >= p_stop. Without the option it STOPs at once."""
+    from polo.agents.approach import CONFIRM_HOLD
+    from polo.geometry import depth_to_points
+    from polo.types import Detection, Observation, Percept
+
+    h, w = CAM.height, CAM.width
+    pose = Pose(0.0, 0.0, 0.0)
+    depth = np.full((h, w), 0.9, np.float32)
+    pts = depth_to_points(depth, pose, CAM)
+    iy, ix = np.unravel_index(np.argmin(np.abs(pts[..., 2] - 0.75) + np.abs(pts[..., 1])), (h, w))
+    gx, gy = (round(float(v), 3) for v in pts[iy, ix, :2])
+    assert math.hypot(gx, gy) < 0.8  # within stop_distance: the STOP branch decides
+
+    def act(ag, maps, score):
+        goal = np.zeros((h, w), np.float32)
+        goal[iy - 1:iy + 2, ix - 1:ix + 2] = score
+        obs = Observation(depth=depth, instance_ids=np.zeros((h, w), np.int32), pose=pose)
+        ag.act(Percept(obs=obs, detection=Detection(s_goal=goal, s_recp=np.ones_like(goal)),
+                       maps=maps))
+        return ag.last_info.mode
+
+    maps = _OpenRoom()
+    maps.goals = {(gx, gy): 0.99, (2.5, 2.5): 0.001}
+    ag = make("agent", ["agent=fbe", "protocol=v8"])
+    ag.reset(None, CAM)
+    assert ag.confirm_stop is None and act(ag, maps, 0.0) == "stop"
+    ag = make("agent", ["agent=fbe", "protocol=v8"], confirm_stop=3)
+    ag.reset(None, CAM)
+    modes = [act(ag, maps, 0.0) for _ in range(5)]
+    assert modes[:3] == ["confirm"] * 3 and not {"confirm", "stop", "approach"} & set(modes[3:])
+    assert len(ag._unconfirmed) == 1 and CONFIRM_HOLD > 5
+    ag.reset(None, CAM)
+    assert act(ag, maps, 0.9) == "stop"  # detected at the target: confirmed at once
+    ag.reset(None, CAM)
+    assert act(ag, maps, 0.0) == "confirm" and act(ag, maps, 0.9) == "stop"
+    assert compose_config(["agent=polo_r", "+arm=confirm"]).agent.confirm_stop == 8
+    with pytest.raises(ConfigError, match="agent.confirm_stop"):
+        make("agent", ["agent=fbe"], confirm_stop=0)

@@ -11,6 +11,7 @@ stop_in_view: false            # agent.*: STOP only where the map has the found 
 approach_reach: null           # agent.*: m, approach a found goal to the cells within this reach when the near ring is out of reach
 detection_target: null         # agent.*: a detector score at which a frame's goal pixels (on the receptacle) are a found goal
 approach_sources: any          # agent.*: any | explored, the ring cells the approach to a found goal plans to
+confirm_stop: null             # agent.*: frames within reach of a found goal to wait for a detection of it before a STOP (null: STOP at once)
 p_min: 1.0e-6                  # mapper: the object probability's lower clamp (how far close misses can push a voxel)
 success_cells: navigable       # sim (evaluation): navigable | any, where a STOP within reach that sees the goal counts
 checked_for_good: null         # mapper: m within which a look without a goal detection checks a surface
@@ -23,4 +24,5 @@ polo2d_column_prob: max        # scorer=polo_2d: a 2D column's probability, max 
 planner_resolution: 0.1        # planner: m per planning cell (the mapper's 2D map is 0.05)
 spent_gain: null               # scorer agents: m^2 below which a reached goal is spent (its surroundings no goals)
 fine_clearance: false          # planner: clearance at the map's 5 cm, FMM on the pooled cells
+planner_tight_speed: null      # planner: null | (0, 1], the speed of cells that clear the robot's radius but not its margin
 polonet_checkpoint: null       # scorer=polonet: the network labelled under this protocol (null = polonet.pt)

@@ -12,6 +12,7 @@ stop_in_view: false
 approach_reach: null
 detection_target: null
 approach_sources: any
+confirm_stop: null
 p_min: 1.0e-6
 success_cells: navigable
 checked_for_good: 2.5
@@ -24,4 +25,5 @@ polo2d_column_prob: max        # as v1; conf/arm/support2d.yaml ablates it
 planner_resolution: 0.1
 spent_gain: null
 fine_clearance: false
+planner_tight_speed: null
 polonet_checkpoint: null   # the shipped polonet.pt: labelled under v1 (every elevation); v6 has its own

@@ -23,6 +23,9 @@ DETECTION_MIN_PX = 3
 # ... "next to": within this many pixels of a pixel the receptacle score reaches SUPPORT_SCORE
 # (the mapper's goal_support_px and goal_evidence: the object rests on the receptacle)
 SUPPORT_PX, SUPPORT_SCORE = 3, 0.5
+# confirm_stop: a goal pixel this confident within this distance (m) of the target confirms it;
+# a target not confirmed is set aside for this many steps
+CONFIRM_SCORE, CONFIRM_RADIUS, CONFIRM_HOLD = 0.5, 0.3, 150
 
 
 class GoalApproach:
@@ -44,6 +47,11 @@ class GoalApproach:
                 target = self._target
             else:
                 self._target = None
+        if target is not None and self.confirm_stop is not None and self._near(
+                [u for u, t in self._unconfirmed if self._t - t < CONFIRM_HOLD],
+                target[0], target[1], 0.5):
+            target = None  # set aside unconfirmed: search on for now
+            self._target = None
         if target is not None and self._near(self._rejected, target[0], target[1], 0.5):
             if target is self._det:
                 self._det = None  # a detected goal the approach gave up: forget it
@@ -63,13 +71,16 @@ class GoalApproach:
                 if action is not None:
                     return action
             elif dist <= (self.approach_reach if wide else self.stop_distance):
-                self.last_info = AgentInfo(mode="stop", goal_xy=(target[0], target[1]))
-                return Action.STOP
+                if self.confirm_stop is None or self._confirmed(percept, target):
+                    self.last_info = AgentInfo(mode="stop", goal_xy=(target[0], target[1]))
+                    return Action.STOP
+                return self._confirm_step(pose, target)
             pmap, field = self._approach_field(maps, pose, key, target)
             here = self._field_at(pmap, field, pose)
             guarded = (np.isfinite(here) and self.approach_guard
                        and self._approach_stalled(here, pose, pmap, field, target))
             if np.isfinite(here) and not guarded:
+                self._confirm_n = 0
                 action = self._follow(pmap, field, pose)
                 if action == Action.STOP:  # stuck at a local minimum short of the target
                     action = Action.TURN_LEFT
@@ -80,6 +91,38 @@ class GoalApproach:
                 self._rejected.append(target)  # cannot get there (yet): keep exploring
             self._target = None
         return None
+
+    def _confirmed(self, percept: Percept, target: np.ndarray) -> bool:
+        """``confirm_stop``: does this frame's detector score a goal pixel at or above
+        :data:`CONFIRM_SCORE` within :data:`CONFIRM_RADIUS` of ``target``?"""
+        det = percept.detection
+        if det is None:
+            return True  # nothing to confirm with: STOP as without the option
+        depth = np.asarray(percept.obs.depth, dtype=float)
+        goal = (np.asarray(det.s_goal) >= CONFIRM_SCORE) & np.isfinite(depth) & (depth > 0)
+        if not goal.any():
+            return False
+        pts = depth_to_points(depth, percept.obs.pose, self.camera)[goal]
+        return bool((np.linalg.norm(pts - target[None, :], axis=1) <= CONFIRM_RADIUS).any())
+
+    def _confirm_step(self, pose: Pose, target: np.ndarray) -> Action | None:
+        """``confirm_stop``, within reach and not confirmed this frame: turn to face the target
+        (alternating about it once facing), or after ``confirm_stop`` such frames set it aside
+        and explore (None)."""
+        self._confirm_n += 1
+        if self._confirm_n > self.confirm_stop:
+            self._unconfirmed.append((np.asarray(target, dtype=float), self._t))
+            self._confirm_n = 0
+            self._target = None
+            return None
+        bearing = math.atan2(target[1] - pose.y, target[0] - pose.x)
+        off = math.remainder(bearing - pose.yaw, 2 * math.pi)
+        if abs(off) > math.radians(self.turn_deg) / 2:
+            action = Action.TURN_LEFT if off > 0 else Action.TURN_RIGHT
+        else:  # facing it: look again from a slightly different heading each frame
+            action = Action.TURN_LEFT if self._confirm_n % 2 else Action.TURN_RIGHT
+        self.last_info = AgentInfo(mode="confirm", goal_xy=(target[0], target[1]))
+        return action
 
     def _stand_and_stop(self, maps, pose: Pose, target: np.ndarray, dist: float):
         """``stop_in_view``: STOP, walk toward the stand point, or None (approach as usual)."""

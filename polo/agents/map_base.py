@@ -74,6 +74,12 @@ class MapAgent(GoalApproach, Watchdog, FieldFollowing, BaseAgent):
             3D median a found goal, as a voxel with p >= ``p_stop`` is (the robot approaches and
             STOPs there) even where the map's probability has not risen that far (None: the
             map alone decides).
+        confirm_stop: when set (frames), within reach of a found goal STOP only on a frame whose
+            detector scores a goal pixel at or above :data:`CONFIRM_SCORE` within
+            :data:`CONFIRM_RADIUS` of it; meanwhile turn to face it, and after this many
+            frames without one set it aside for :data:`CONFIRM_HOLD` steps and search on
+            (None: STOP at once). A single false detection raises a voxel past ``p_stop``;
+            the goal itself is detected in about 40% of the noisy detector's close views.
         approach_sources: the cells the approach to a found goal plans to: ``any`` cell of the
             ring, or ``explored``: only the ring's cells the map has explored, unless it has
             none (a goal on a counter against a wall has ring cells behind the wall, unknown,
@@ -108,6 +114,7 @@ class MapAgent(GoalApproach, Watchdog, FieldFollowing, BaseAgent):
         approach_reach: float | None,
         detection_target: float | None,
         approach_sources: str,
+        confirm_stop: int | None,
     ):
         check_range("agent.replan_every", replan_every, 1)
         check_range("agent.p_stop", p_stop, 0, 1, lo_open=True)
@@ -124,6 +131,8 @@ class MapAgent(GoalApproach, Watchdog, FieldFollowing, BaseAgent):
             check_range("agent.approach_reach", approach_reach, stop_distance, 5.0)
         if detection_target is not None:
             check_range("agent.detection_target", detection_target, 0, 1, lo_open=True)
+        if confirm_stop is not None:
+            check_range("agent.confirm_stop", confirm_stop, 1, 100)
         self.name = name
         self.planner = planner
         self.replan_every = replan_every
@@ -151,6 +160,7 @@ class MapAgent(GoalApproach, Watchdog, FieldFollowing, BaseAgent):
         self.stop_in_view = bool(stop_in_view)
         self.approach_reach = None if approach_reach is None else float(approach_reach)
         self.detection_target = None if detection_target is None else float(detection_target)
+        self.confirm_stop = None if confirm_stop is None else int(confirm_stop)
         check_choice("agent.look_around", look_around, ("none", "start", "goals"))
         check_choice("agent.approach_sources", approach_sources, ("any", "explored"))
         self.approach_sources = approach_sources
@@ -186,6 +196,8 @@ class MapAgent(GoalApproach, Watchdog, FieldFollowing, BaseAgent):
         self._stand: tuple | None = None  # stop_in_view: (stand x, y, target x, y, since step)
         self._wide: tuple | None = None  # approach_reach: the target approached on the wide ring
         self._det: np.ndarray | None = None  # detection_target: the detected goal point (x, y, z)
+        self._unconfirmed: list[tuple[np.ndarray, int]] = []  # confirm_stop: (target, step)
+        self._confirm_n = 0  # confirm_stop: frames within reach of the target without a detection
         self._selection: dict | None = None  # how the last goal was chosen (AgentInfo.selection)
         self._look = self._full_turn if self.look_around != "none" else 0  # turns left to make
 

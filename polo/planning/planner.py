@@ -30,6 +30,10 @@ class PlanningMap:
     # clearance with the margin: a coarse cell with any such fine cell)
     fine_free: np.ndarray | None = None
     fine_grid: GridSpec2D | None = None
+    # GeodesicPlanner.tight_speed: per cell the speed of the distance fields (1 where the robot's
+    # disc clears every obstacle by the inflation margin, tight_speed where it clears them by less);
+    # None: every free cell at speed 1, the fields in metres
+    speed: np.ndarray | None = None
 
 
 class GeodesicPlanner:
@@ -43,7 +47,12 @@ class GeodesicPlanner:
         fine_clearance: inflate obstacles at the map's own resolution (not on the pooled cells)
             and plan on the coarse cells any of whose fine cells is free; the follower then checks
             its steps on the fine cells where the robot's disc clears every obstacle
-            (:attr:`PlanningMap.fine_free`, no margin). Pooled first, a
+            (:attr:`PlanningMap.fine_free`, no margin).
+        tight_speed: None: a cell is free only with the robot's radius plus ``inflation_margin``
+            of clearance. A speed in (0, 1]: also the cells that clear the bare radius are free,
+            at this speed (their path cost is 1 / tight_speed per metre): a passage the robot
+            fits through with less than the margin to spare stays plannable, and paths keep the
+            margin wherever it costs no long detour. Pooled first, a
             passage 0.5-0.6 m wide keeps one coarse cell that no 30-degree heading's step stays
             on; planning at the fine resolution itself costs about four times the FMM time.
     """
@@ -56,16 +65,20 @@ class GeodesicPlanner:
         inflation_margin: float,
         margin: float,
         fine_clearance: bool,
+        tight_speed: float | None,
     ):
         check_range("planner.resolution", resolution, 0, lo_open=True)
         check_range("planner.robot_radius", robot_radius, 0)
         check_range("planner.inflation_margin", inflation_margin, 0)
         check_range("planner.margin", margin, 0)
+        if tight_speed is not None:
+            check_range("planner.tight_speed", tight_speed, 0, 1, lo_open=True)
         self.resolution = resolution
         self.robot_radius = robot_radius
         self.inflation_margin = inflation_margin
         self.margin = margin
         self.fine_clearance = bool(fine_clearance)
+        self.tight_speed = None if tight_speed is None else float(tight_speed)
 
     # ------------------------------------------------------------------------------------------
     def planning_map(
@@ -123,10 +136,22 @@ class GeodesicPlanner:
             # planned on: the margin's clearance pooled; stepped on: the bare disc's (no margin)
             fine, disc = self._clearance(~crop, fine_grid, pose, bumps,
                                          margins=(self.inflation_margin, 0.0))
-            free = fine.reshape(ny, f, nx, f).any(axis=(1, 3))
-            return PlanningMap(free=free, grid=grid, fine_free=disc, fine_grid=fine_grid)
+            wide = fine.reshape(ny, f, nx, f).any(axis=(1, 3))
+            if self.tight_speed is None:
+                return PlanningMap(free=wide, grid=grid, fine_free=disc, fine_grid=fine_grid)
+            free = disc.reshape(ny, f, nx, f).any(axis=(1, 3))
+            return PlanningMap(free=free, grid=grid, fine_free=disc, fine_grid=fine_grid,
+                               speed=self._speed(free, wide))
         blocked = ~crop.reshape(ny, f, nx, f).all(axis=(1, 3))
-        return PlanningMap(free=self._clearance(blocked, grid, pose, bumps)[0], grid=grid)
+        if self.tight_speed is None:
+            return PlanningMap(free=self._clearance(blocked, grid, pose, bumps)[0], grid=grid)
+        wide, free = self._clearance(blocked, grid, pose, bumps,
+                                     margins=(self.inflation_margin, 0.0))
+        return PlanningMap(free=free, grid=grid, speed=self._speed(free, wide))
+
+    def _speed(self, free: np.ndarray, wide: np.ndarray) -> np.ndarray:
+        """Speed 1 where the margin clears, ``tight_speed`` on the other free cells."""
+        return np.where(wide | ~free, 1.0, self.tight_speed)
 
     def _clearance(self, blocked: np.ndarray, grid: GridSpec2D, pose: Pose,
                    bumps: np.ndarray | None,
@@ -165,7 +190,11 @@ class GeodesicPlanner:
         phi = np.where(src, -1.0, 1.0)
         phi = np.ma.MaskedArray(phi, mask=~pmap.free)
         try:
-            d = skfmm.distance(phi, dx=self.resolution)
+            if pmap.speed is None:
+                d = skfmm.distance(phi, dx=self.resolution)
+            else:
+                d = skfmm.travel_time(phi, np.ma.MaskedArray(pmap.speed, mask=~pmap.free),
+                                      dx=self.resolution)
         except ValueError:  # no zero contour reachable
             return out
         d = np.ma.filled(d, np.inf).astype(np.float64)

@@ -14,6 +14,7 @@ stop_in_view: ${protocol.stop_in_view}  # STOP only where the map has the found 
 approach_reach: ${protocol.approach_reach}  # m: also approach a found goal to within this reach when the near ring is out of reach
 detection_target: ${protocol.detection_target}  # a detector score that makes a frame's goal pixels a found goal
 approach_sources: ${protocol.approach_sources}  # any | explored: the ring cells the approach to a found goal plans to
+confirm_stop: ${protocol.confirm_stop}  # frames: within reach, STOP only on a frame detecting the goal there (null: STOP at once)
 forward_step: ${sim.forward_step}
 turn_deg: ${sim.turn_deg}
 seed: 0
