@@ -81,7 +81,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("dir", type=Path, help="a folder of episodes_<row>.jsonl.gz")
     ap.add_argument("--steps", default="299,250,200",
-                    help="comma-separated N: steps without gain before giving up (default %(default)s)")
+                    help="comma-separated N, the steps without gain before giving up "
+                         "(default %(default)s)")
     ap.add_argument("--out", type=Path, help="also write the table here")
     args = ap.parse_args(argv)
     try:
