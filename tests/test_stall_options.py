@@ -809,3 +809,26 @@ def test_confirm_stop_waits_for_a_detection_of_the_found_goal():
     assert compose_config(["agent=polo_r", "+arm=confirm"]).agent.confirm_stop == 8
     with pytest.raises(ConfigError, match="agent.confirm_stop"):
         make("agent", ["agent=fbe"], confirm_stop=0)
+
+
+def test_protocol_v12_is_v11_with_the_confirm_arm():
+    """v12 (a candidate, not the default) is v11 with the confirm arm's three keys for every map
+    agent, and the same config as the arm on top of v11 (an arm for map agents); the agents
+    without a map are the same under both."""
+    from omegaconf import OmegaConf
+
+    changed = {("mapper", "unsupported_goal"): ("checked", "ignore"),
+               ("mapper", "detected_miss_scale"): (1.0, 0.1),
+               ("agent", "confirm_stop"): (None, 8)}
+    for agent in AGENTS:
+        v11, v12 = (compose_config([f"agent={agent}", f"protocol={p}"]) for p in ("v11", "v12"))
+        arm = compose_config([f"agent={agent}", "protocol=v11", "+arm=confirm"])
+        for node in ("agent", "mapper", "planner", "detector", "sim"):
+            a, b, c = (OmegaConf.to_container(x[node], resolve=True) for x in (v11, v12, arm))
+            if node != "agent" or "confirm_stop" in a:  # the arm is for map agents
+                assert b == c, (agent, node)
+            for (n, key), (va, vb) in changed.items():
+                if n == node and key in a:
+                    assert a.pop(key) == va and b.pop(key) == vb, (agent, key)
+            assert a == b, (agent, node)
+    assert compose_config(["agent=polonet"]).agent.confirm_stop is None  # v11 is the default
