@@ -6,8 +6,8 @@
 # (mapper.detected_miss_scale=0.1: the noisy detector finds a small goal in about 40% of its
 # close views), and within reach of a found goal the agent STOPs only on a frame whose detector
 # scores a goal pixel within 0.3 m of it, setting the target aside after 8 frames without one
-# (agent.confirm_stop=8). docs/search.md: the seventeenth trace and the confirm arm (POLo-R,
-# 200 paired val episodes, noisy detector: 75.5 -> 80.5%, p 0.041, wrong STOPs 20 -> 7).
+# (agent.confirm_stop=8). docs/search.md: the seventeenth trace and the confirm arm (200 paired
+# val episodes, noisy detector: POLo-R 75.5 -> 80.5%, p 0.041; POLoNet 76 -> 81%, p 0.031).
 # Every map agent reads the keys (FBE too); no exact POLo label changes.
 defaults:
   - v11
