@@ -98,12 +98,16 @@ class GoalApproach:
         det = percept.detection
         if det is None:
             return True  # nothing to confirm with: STOP as without the option
-        depth = np.asarray(percept.obs.depth, dtype=float)
-        goal = (np.asarray(det.s_goal) >= CONFIRM_SCORE) & np.isfinite(depth) & (depth > 0)
-        if not goal.any():
-            return False
-        pts = depth_to_points(depth, percept.obs.pose, self.camera)[goal]
+        pts = self._pixel_points(percept, np.asarray(det.s_goal) >= CONFIRM_SCORE)
         return bool((np.linalg.norm(pts - target[None, :], axis=1) <= CONFIRM_RADIUS).any())
+
+    def _pixel_points(self, percept: Percept, mask: np.ndarray) -> np.ndarray:
+        """(K, 3) world points of the ``mask`` pixels that have a depth."""
+        depth = np.asarray(percept.obs.depth, dtype=float)
+        mask = mask & np.isfinite(depth) & (depth > 0)
+        if not mask.any():
+            return np.zeros((0, 3))
+        return depth_to_points(depth, percept.obs.pose, self.camera)[mask]
 
     def _confirm_step(self, pose: Pose, target: np.ndarray) -> Action | None:
         """``confirm_stop``, within reach and not confirmed this frame: turn to face the target
@@ -174,11 +178,10 @@ class GoalApproach:
         k = 2 * SUPPORT_PX + 1
         goal &= ndimage.maximum_filter(np.asarray(det.s_recp), size=k, mode="constant") \
             >= SUPPORT_SCORE
-        depth = np.asarray(percept.obs.depth, dtype=float)
-        goal &= np.isfinite(depth) & (depth > 0)
-        if goal.sum() < DETECTION_MIN_PX:
+        pts = self._pixel_points(percept, goal)
+        if len(pts) < DETECTION_MIN_PX:
             return
-        point = np.median(depth_to_points(depth, percept.obs.pose, self.camera)[goal], axis=0)
+        point = np.median(pts, axis=0)
         if self._det is None or math.hypot(*(point[:2] - self._det[:2])) > 0.5:
             self._det = point
 

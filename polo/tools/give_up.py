@@ -63,20 +63,17 @@ def markdown(rows: dict[str, list[dict]], steps: list[int]) -> str:
         f"give up after {n}: ended / success (lost) / stalled" for n in steps) + " |",
         "|---" * (4 + len(steps)) + "|"]
     for name, recs in rows.items():
-        cells = []
-        for n in steps:
-            g = give_up(recs, n)
-            cells.append(f"{g['ended']} / {g['success_cut']} ({g['success'] - g['success_cut']})"
-                         f" / {g['stalled_cut']}")
-        g = give_up(recs, steps[0])
-        lines.append(f"| {name} | {g['n']} | {g['success']} | {g['stalled']} | "
+        gs = [give_up(recs, n) for n in steps]
+        cells = [f"{g['ended']} / {g['success_cut']} ({g['success'] - g['success_cut']})"
+                 f" / {g['stalled_cut']}" for g in gs]
+        lines.append(f"| {name} | {gs[0]['n']} | {gs[0]['success']} | {gs[0]['stalled']} | "
                      + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
 def main(argv: list[str] | None = None) -> int:
     from polo.errors import PoloError
-    from polo.results import read_records
+    from polo.tools.old_new import read_rows
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("dir", type=Path, help="a folder of episodes_<row>.jsonl.gz")
@@ -93,13 +90,11 @@ def main(argv: list[str] | None = None) -> int:
     if not steps or min(steps) < 1:
         print("error: --steps must be positive", file=sys.stderr)
         return 2
-    files = sorted(args.dir.glob("episodes_*.jsonl.gz"))
-    if not files:
+    if not any(args.dir.glob("episodes_*.jsonl.gz")):
         print(f"error: no episodes_*.jsonl.gz in {args.dir}", file=sys.stderr)
         return 2
     try:
-        rows = {p.name.removeprefix("episodes_").removesuffix(".jsonl.gz"): read_records(p)
-                for p in files}
+        rows = read_rows(args.dir)
     except PoloError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

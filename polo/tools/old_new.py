@@ -14,7 +14,8 @@ import sys
 from pathlib import Path
 
 
-def _rows(d: Path) -> dict[str, list[dict]]:
+def read_rows(d: Path) -> dict[str, list[dict]]:
+    """The records of each ``episodes_<row>.jsonl.gz`` of ``d``, by row name."""
     from polo.results import read_records
 
     return {p.name.removeprefix("episodes_").removesuffix(".jsonl.gz"): read_records(p)
@@ -30,7 +31,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("old", type=Path)
     args = ap.parse_args(argv)
     try:
-        new, old = _rows(args.new), _rows(args.old)
+        new, old = read_rows(args.new), read_rows(args.old)
     except PoloError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
