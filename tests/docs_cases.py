@@ -79,7 +79,8 @@ EXCUSED = {
     "scripts/setup.sh && python run.py":
         "installs the project and its extras with pip: needs the network (the `python run.py` "
         "after it runs as the first-hour main job)",
-    'scripts/setup.sh --dev && MUJOCO_GL=egl python -m pytest -q -m "not slow"':
+    ('scripts/setup.sh --dev && MUJOCO_GL=egl python -m pytest -q -m "not slow" -n 2 '
+     '--dist loadfile'):
         "pip install (network), then the whole fast suite this suite already is",
     "rerun outputs/eval/agent=polo_r/recordings/val_h20000_e000.rrd":
         "opens the Rerun viewer (a GUI window) and blocks until it is closed",

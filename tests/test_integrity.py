@@ -293,7 +293,7 @@ def test_entry_point_errors_are_one_line_and_a_run_ends_with_a_summary(tmp_path)
     run = [*FAST, "runner.episodes=1"]
     cases = [  # (MUJOCO_GL, args, the key the one line must name)
         ("bogus", [*run, f"hydra.run.dir={tmp_path}/g"], "MUJOCO_GL"),
-        ("egl", ["runner=table"], "runner.sweep_dir"),
+        ("egl", ["runner=table", f"hydra.run.dir={tmp_path}/tbl"], "runner.sweep_dir"),
         ("egl", [*run, "mapper.extent_x=1000", "mapper.extent_y=1000",
                  f"hydra.run.dir={tmp_path}/m"], "mapper.extent_x"),
         ("egl", [*run, "runner.shard=0.5", "runner.num_shards=2", f"hydra.run.dir={tmp_path}/s"],

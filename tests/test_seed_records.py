@@ -80,7 +80,8 @@ def test_shards_of_a_row_publish_one_row_and_each_shard_resumes_from_it(tmp_path
     assert len(recs) == 4 and len({r["config_hash"] for r in recs}) == 1
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     res = subprocess.run([sys.executable, "run.py", "runner=table",
-                          f"runner.sweep_dir={tmp_path / 'pub'}"], cwd=ROOT, env=env,
+                          f"runner.sweep_dir={tmp_path / 'pub'}",
+                          f"hydra.run.dir={tmp_path / 'table_run'}"], cwd=ROOT, env=env,
                          capture_output=True, text=True, timeout=180)
     assert res.returncode == 0, res.stderr[-2000:]
     table = (tmp_path / "pub" / "table.md").read_text()
