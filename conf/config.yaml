@@ -11,7 +11,7 @@ defaults:
   - logger: none
   - runner: eval
   - paths: default  # where the project's files live (conf/paths/default.yaml)
-  - protocol: v11  # the search protocol (conf/protocol/): v1 = the paper-era tables', v11 = the stall
+  - protocol: v12  # the search protocol (conf/protocol/): v1 = the paper-era tables', v12 = the stall
                    # ablation's (docs/search.md); experiment=paper_table names its own
   - _self_
   - experiment: null

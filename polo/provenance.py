@@ -71,6 +71,7 @@ NEUTRAL_KEYS = {
     "mapper.checked_rule": "floor",
     "mapper.unsupported_goal": "checked",
     "mapper.detected_miss_scale": 1.0,
+    "mapper.support_memory": 0.0,
     "agent.spent_gain": None,
     "agent.spent_radius": 0.75,
     "planner.fine_clearance": False,

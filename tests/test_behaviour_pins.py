@@ -29,7 +29,8 @@ PINS = {  # protocol v1
         "explored_area": 46.6575, "checked_area": 0.0, "path_length": 6.75},
 }
 
-DEFAULT_PINS = {  # the default protocol (v11; v9 but for POLo-2D), polonet_protocol_v6.pt
+DEFAULT_PINS = {  # the default protocol (v12), polonet_protocol_v6.pt; the same as
+    # under v11: v12's goal-detection and STOP keys move none of these first 60 steps
     "fbe": {"steps": 60, "final_pose": [7.489419, 6.40982, -2.741032],
         "explored_area": 44.2275, "checked_area": 0.0, "path_length": 5.837498},
     "polo_r": {"steps": 60, "final_pose": [1.913658, 3.605133, 2.494955],

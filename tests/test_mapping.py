@@ -176,6 +176,7 @@ def test_log_odds_equals_closed_form_of_eq2(seq, p0):
         p0=p0,
         no_goal_cap=1.0,
         goal_support_px=0,
+        detected_miss_scale=1.0,  # eq. 2 as written (protocol v12 weighs such misses less)
         p_min=1e-4,
         p_max=1 - 1e-4,
         likelihood=like,
@@ -293,6 +294,38 @@ def test_a_goal_seen_while_the_receptacle_is_missed_is_no_evidence_under_ignore(
     assert (out["ignore"] == 0.0).all()
     with pytest.raises(ConfigError, match="unsupported_goal"):
         small_mapper(unsupported_goal="drop")
+
+
+def test_support_memory_lets_a_receptacle_seen_in_an_earlier_frame_support_the_goal():
+    """A goal detection in a frame whose detector missed the receptacle is evidence under
+    ``support_memory`` when an earlier frame detected the surface under it, and is no evidence
+    without that memory or without the earlier frame (``unsupported_goal=ignore``)."""
+    scene = _table_scene()
+    pose = Pose(0.2, 0.0, 0.0)
+    obs = scene.render(pose, CAM)
+    on_table = obs.instance_ids == 10
+    cols = np.arange(obs.depth.shape[1])
+    goal_px = on_table & (np.abs(cols - obs.depth.shape[1] // 2) <= 3)[None, :]
+    table_only = Detection(np.zeros_like(obs.depth), on_table.astype(np.float32))
+    missed = Detection(goal_px.astype(np.float32) * 0.9, np.zeros_like(obs.depth))
+    step = {}
+    for memory, earlier in ((0.0, True), (0.15, True), (0.15, False)):
+        m = small_mapper(unsupported_goal="ignore", support_memory=memory)
+        m.reset(pose, CAM, None)
+        if earlier:
+            m.update(obs, table_only)
+        before = m.log_odds_prob_relative.copy()
+        m.update(obs, missed)
+        hit = np.unique(m._hit_vox[goal_px.reshape(-1)])
+        hit = hit[hit >= 0]
+        assert hit.size > 5
+        step[memory, earlier] = (m.log_odds_prob_relative - before).reshape(-1)[hit]
+    assert (step[0.0, True] == 0).all()  # no memory: the frame is no evidence
+    assert (step[0.15, True] > 0).all()  # remembered support: a goal detection raises them
+    assert (step[0.15, False] == 0).all()  # nothing remembered: no evidence
+    for bad in (-0.1, 2.0):
+        with pytest.raises(ConfigError, match="support_memory"):
+            small_mapper(support_memory=bad)
 
 
 def test_a_miss_on_a_voxel_that_had_a_goal_detection_weighs_detected_miss_scale():

@@ -238,7 +238,7 @@ def test_polo_2d_floor_option_is_neutral_at_the_committed_rows_value(tmp_path):
     v10_legacy = {**v10, "agent": {**v10["agent"], "scorer": {
         k: v for k, v in v10["agent"]["scorer"].items() if k != "column_prob"}}}
     assert config_hash(v10) == config_hash(v10_legacy)  # the committed v10 row keeps its hash
-    v11 = cfg()  # the default from v11: the support surfaces' probability
+    v11 = cfg("protocol=v11")  # from v11: the support surfaces' probability
     assert v11["agent"]["scorer"]["column_prob"] == "support"
     assert config_hash(v11) != config_hash(v10)
 

@@ -491,14 +491,14 @@ AGENTS = ("random", "oracle", "fbe", "max_coverage", "max_prob", "polo_2d", "pol
 
 @pytest.mark.parametrize("old, new, keys", [
     ("v9", "v10", {"floor_is_obstacle": (True, False)}),
-    ("v10", None, {"column_prob": ("max", "support")}),  # None: the default (v11)
+    ("v10", "v11", {"column_prob": ("max", "support")}),
 ])
 def test_protocols_v10_and_v11_change_only_polo_2d(old, new, keys):
     from omegaconf import OmegaConf
 
     for agent in AGENTS:
         a_cfg = compose_config([f"agent={agent}", f"protocol={old}"])
-        b_cfg = compose_config([f"agent={agent}"] + ([f"protocol={new}"] if new else []))
+        b_cfg = compose_config([f"agent={agent}", f"protocol={new}"])
         for node in ("agent", "mapper", "planner", "detector", "sim"):
             a, b = (OmegaConf.to_container(c[node], resolve=True) for c in (a_cfg, b_cfg))
             if agent == "polo_2d" and node == "agent":
@@ -812,9 +812,9 @@ def test_confirm_stop_waits_for_a_detection_of_the_found_goal():
 
 
 def test_protocol_v12_is_v11_with_the_confirm_arm():
-    """v12 (a candidate, not the default) is v11 with the confirm arm's three keys for every map
-    agent, and the same config as the arm on top of v11 (an arm for map agents); the agents
-    without a map are the same under both."""
+    """v12 (the default) is v11 with the confirm arm's three keys for every map agent, and the
+    same config as the arm on top of v11 (an arm for map agents); the agents without a map are
+    the same under both."""
     from omegaconf import OmegaConf
 
     changed = {("mapper", "unsupported_goal"): ("checked", "ignore"),
@@ -831,4 +831,25 @@ def test_protocol_v12_is_v11_with_the_confirm_arm():
                 if n == node and key in a:
                     assert a.pop(key) == va and b.pop(key) == vb, (agent, key)
             assert a == b, (agent, node)
-    assert compose_config(["agent=polonet"]).agent.confirm_stop is None  # v11 is the default
+    assert compose_config(["agent=polonet"]).agent.confirm_stop == 8  # v12 is the default
+    table = compose_config(["experiment=paper_table", "+row=polonet_b5"])  # v11's, until v12's
+    assert table.agent.confirm_stop is None  # table is whole (docs/results/test200_v12)
+
+
+def test_the_memory_arm_is_the_confirm_arm_with_remembered_support():
+    """``+arm=memory`` is ``+arm=confirm`` with ``mapper.support_memory=0.15`` and nothing else;
+    every protocol up to the default leaves the option off."""
+    from omegaconf import OmegaConf
+
+    base = ["experiment=stall_ablation", "protocol=v11", "agent=polonet", "detector=detic_like"]
+    confirm, memory = (OmegaConf.to_container(compose_config([*base, f"+arm={a}"]), resolve=True)
+                       for a in ("confirm", "memory"))
+    assert confirm["mapper"].pop("support_memory") == 0.0
+    assert memory["mapper"].pop("support_memory") == 0.15
+    for cfg in (confirm, memory):
+        cfg["runner"].pop("labels")
+        cfg.pop("hydra")
+        cfg["runner"]["mapper"].pop("support_memory", None)
+    assert confirm == memory
+    for p in ("v1", "v2", "v11", "v12"):
+        assert compose_config(["agent=polo_r", f"protocol={p}"]).mapper.support_memory == 0.0

@@ -38,6 +38,8 @@ checked_rule: ${protocol.checked_rule}     # floor: a checked voxel stays at p_m
                         # (at most the prior, far views no longer raise it); a goal detection un-checks it for good
 goal_support_px: 3        # "X on Y": goal pixels count only within this many pixels of a receptacle pixel (0 = off)
 detected_miss_scale: ${protocol.detected_miss_scale}  # (0, 1]: the weight of a miss on a voxel that had a goal detection
+support_memory: ${protocol.support_memory}  # m, 0 = off: a goal pixel without a receptacle pixel near it is still supported
+                        # by a voxel an earlier frame detected as receptacle within this far below / around its voxel
 unsupported_goal: ${protocol.unsupported_goal}  # checked: a goal pixel without a receptacle pixel near is a surface seen without
                         # the goal; ignore: no evidence this frame (the frame missed the receptacle, not the goal)
 likelihood:

@@ -18,6 +18,7 @@ checked_for_good: null         # mapper: m within which a look without a goal de
 checked_rule: floor            # mapper: floor | no_far_raise
 unsupported_goal: checked      # mapper: checked | ignore, a goal detection with no receptacle pixel near it
 detected_miss_scale: 1.0       # mapper: (0, 1], the weight of a miss on a voxel that had a goal detection
+support_memory: 0.0            # mapper: m (0 = off), a goal pixel is also supported by a receptacle voxel an earlier frame detected this close below / around it
 elevation_deg: null            # scorers with a ray set (polo, polo_r, polo_exact, gain): null = all
 polo2d_floor_is_obstacle: true # scorer=polo_2d: the floor's own layer makes a 2D column occupied (false: only what stands on it)
 polo2d_column_prob: max        # scorer=polo_2d: a 2D column's probability, max over the column | support (the voxels an object can rest on)

@@ -1,5 +1,5 @@
-# The search protocol v12 (a candidate; v11 stays the default until Table II is re-run under
-# it): v11 (conf/protocol/v11.yaml), and a goal detection outlives the frames that miss it while
+# The search protocol v12, the default (experiment=paper_table names v11, the protocol of the
+# committed Table II, until its v12 re-run in docs/results/test200_v12 is whole): v11 (conf/protocol/v11.yaml), and a goal detection outlives the frames that miss it while
 # a STOP waits for a frame that detects the goal at the target. A goal detection with no
 # receptacle pixel near it is no evidence (mapper.unsupported_goal=ignore), a miss on a voxel
 # that had a goal detection weighs a tenth of a surface's close miss

@@ -19,6 +19,7 @@ checked_for_good: 2.5
 checked_rule: no_far_raise
 unsupported_goal: checked
 detected_miss_scale: 1.0
+support_memory: 0.0
 elevation_deg: [-57.1, -2.9]
 polo2d_floor_is_obstacle: true # as v1 (the committed POLo-2D rows); conf/arm/floor2d.yaml ablates it
 polo2d_column_prob: max        # as v1; conf/arm/support2d.yaml ablates it

@@ -73,6 +73,11 @@ class Voxel3DMapper(MapViews):
             detection gives a voxel that has had one: a detector that finds the goal in a
             fraction q of its close views makes such a miss worth about log(1 - q), far less
             than the likelihood's close miss of a surface (1.0: the likelihood's own weight).
+        support_memory: m; 0 = off. A goal pixel with no receptacle pixel near it in this frame
+            is still supported ("X on Y") when a voxel an earlier frame detected as receptacle
+            lies at most this far below its hit voxel and this far around it: a receptacle's
+            label flickers between frames (the detector's persistent confusion), the surface it
+            was seen as stays where it is.
     """
 
     def __init__(
@@ -105,6 +110,7 @@ class Voxel3DMapper(MapViews):
         checked_rule: str,
         unsupported_goal: str,
         detected_miss_scale: float,
+        support_memory: float,
     ):
         k = "mapper."
         check_range(k + "voxel_size", voxel_size, 0.005, 1.0)
@@ -179,6 +185,8 @@ class Voxel3DMapper(MapViews):
         self.unsupported_goal = str(unsupported_goal)
         check_range(k + "detected_miss_scale", detected_miss_scale, 0, 1, lo_open=True)
         self.detected_miss_scale = float(detected_miss_scale)
+        check_range(k + "support_memory", support_memory, 0, 1)
+        self.support_memory = float(support_memory)
         self.dl_max = float(logit(p_max)) - self.l0
         self.dl_cap = float(logit(min(no_goal_cap, 1 - 1e-12))) - self.l0
         self.goal_evidence = float(goal_evidence)
@@ -225,6 +233,15 @@ class Voxel3DMapper(MapViews):
         self._goal_seen = (np.zeros(self.nz * self.ny * self.nx, np.bool_)
                            if self.checked_rule == "seen_close" or self.detected_miss_scale < 1
                            else None)
+        # support_memory > 0: the voxels a frame has detected as receptacle, and the offsets of
+        # the neighbourhood (r voxels around, r below) a goal voxel looks for one in
+        n = self.nz * self.ny * self.nx
+        self._recp_seen = np.zeros(n, np.bool_) if self.support_memory > 0 else None
+        if self.support_memory > 0:
+            r = max(1, int(round(self.support_memory / vs)))
+            dz, dy, dx = np.meshgrid(np.arange(-r, 1), np.arange(-r, r + 1), np.arange(-r, r + 1),
+                                     indexing="ij")
+            self._memory_offsets = np.stack([dz.ravel(), dy.ravel(), dx.ravel()], 1)
         self._bbox = np.array([self.ny, -1, self.nx, -1], np.int64)
         self._camera = camera
         self.task = task
@@ -336,6 +353,8 @@ class Voxel3DMapper(MapViews):
             k = 2 * self.goal_support_px + 1
             support = ndimage.maximum_filter(s_recp, size=k, mode="constant")
             unsupported = support < self.goal_evidence
+            if self._recp_seen is not None:
+                unsupported = self._remembered_support(unsupported, s_goal)
             if self.unsupported_goal == "ignore":
                 # the voxels such a pixel hits learn nothing this frame (a thin object shares
                 # its voxel with the surface around it, whose pixels would count as a miss)
@@ -355,6 +374,8 @@ class Voxel3DMapper(MapViews):
             vox, sg, sr, dd = vox[keep], sg[keep], sr[keep], dd[keep]
         if vox.shape[0] == 0:
             return
+        if self._recp_seen is not None:
+            self._recp_seen[vox[sr >= self.goal_evidence]] = True
         like = self.likelihood
         if hasattr(like, "log_ratio"):
             delta = like.log_ratio(sg, sr, dd, self.p0)
@@ -396,6 +417,27 @@ class Voxel3DMapper(MapViews):
             held = vox[self._checked[vox]]  # checked: at most the prior (not promising)
             dp = self._dprob.reshape(-1)
             dp[held] = np.minimum(dp[held], np.float32(0.0))
+
+    def _remembered_support(self, unsupported: np.ndarray, s_goal: np.ndarray) -> np.ndarray:
+        """``unsupported`` less the goal pixels whose hit voxel has a voxel an earlier frame
+        detected as receptacle in its neighbourhood (``support_memory``)."""
+        pix = np.flatnonzero(unsupported.reshape(-1) & (s_goal.reshape(-1) >= self.goal_evidence))
+        if pix.size == 0:
+            return unsupported
+        hv = self._hit_vox[pix]
+        ok = hv >= 0
+        if not ok.any():
+            return unsupported
+        uv, inv = np.unique(hv[ok], return_inverse=True)
+        ny, nx = self.ny, self.nx
+        zyx = np.stack([uv // (ny * nx), (uv // nx) % ny, uv % nx], 1)
+        nb = zyx[:, None, :] + self._memory_offsets[None, :, :]  # (voxels, offsets, 3)
+        inside = ((nb >= 0) & (nb < np.array([self.nz, ny, nx]))).all(-1)
+        flat = (nb[..., 0] * ny + nb[..., 1]) * nx + nb[..., 2]
+        held = (self._recp_seen[np.where(inside, flat, 0)] & inside).any(1)
+        out = unsupported.reshape(-1).copy()
+        out[pix[np.flatnonzero(ok)[held[inv]]]] = False
+        return out.reshape(unsupported.shape)
 
     def _keep_checked(self, vox: np.ndarray, dist: np.ndarray, no_goal: np.ndarray) -> None:
         """``checked_for_good``: flag the voxels hit from within the distance without a goal
