@@ -72,6 +72,8 @@ NEUTRAL_KEYS = {
     "mapper.unsupported_goal": "checked",
     "mapper.detected_miss_scale": 1.0,
     "mapper.support_memory": 0.0,
+    "mapper.support_memory_share": 0.0,
+    "mapper.support_memory_frames": 1,
     "agent.spent_gain": None,
     "agent.spent_radius": 0.75,
     "planner.fine_clearance": False,

@@ -328,6 +328,43 @@ def test_support_memory_lets_a_receptacle_seen_in_an_earlier_frame_support_the_g
             small_mapper(support_memory=bad)
 
 
+def test_support_memory_frames_and_share_need_the_receptacle_seen_often_enough():
+    """A surface detected as receptacle in one frame of many (a mislabel) supports nothing
+    under ``support_memory_frames=2`` / ``support_memory_share``; one detected in most of the
+    frames that hit it does."""
+    scene = _table_scene()
+    pose = Pose(0.2, 0.0, 0.0)
+    obs = scene.render(pose, CAM)
+    on_table = obs.instance_ids == 10
+    cols = np.arange(obs.depth.shape[1])
+    goal_px = on_table & (np.abs(cols - obs.depth.shape[1] // 2) <= 3)[None, :]
+    table = Detection(np.zeros_like(obs.depth), on_table.astype(np.float32))
+    nothing = Detection(np.zeros_like(obs.depth), np.zeros_like(obs.depth))
+    missed = Detection(goal_px.astype(np.float32) * 0.9, np.zeros_like(obs.depth))
+
+    def raised(frames, **kw):
+        m = small_mapper(unsupported_goal="ignore", support_memory=0.15, **kw)
+        m.reset(pose, CAM, None)
+        for det in frames:
+            m.update(obs, det)
+        before = m.log_odds_prob_relative.copy()
+        m.update(obs, missed)
+        hit = np.unique(m._hit_vox[goal_px.reshape(-1)])
+        step = (m.log_odds_prob_relative - before).reshape(-1)[hit[hit >= 0]]
+        assert step.size > 5 and ((step > 0).all() or (step == 0).all())
+        return bool((step > 0).all())
+
+    assert raised([table])  # one frame is enough by default
+    assert not raised([table], support_memory_frames=2)
+    assert raised([table, table], support_memory_frames=2)
+    assert raised([table, table, nothing, nothing], support_memory_share=0.34)
+    assert not raised([table, table, *[nothing] * 6], support_memory_share=0.34)
+    with pytest.raises(ConfigError, match="support_memory_frames"):
+        small_mapper(support_memory_frames=0)
+    with pytest.raises(ConfigError, match="support_memory_share"):
+        small_mapper(support_memory_share=1.0)
+
+
 def test_a_miss_on_a_voxel_that_had_a_goal_detection_weighs_detected_miss_scale():
     scene = _table_scene()
     pose = Pose(0.2, 0.0, 0.0)

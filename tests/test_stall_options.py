@@ -853,3 +853,6 @@ def test_the_memory_arm_is_the_confirm_arm_with_remembered_support():
     assert confirm == memory
     for p in ("v1", "v2", "v11", "v12"):
         assert compose_config(["agent=polo_r", f"protocol={p}"]).mapper.support_memory == 0.0
+    share = compose_config([*base, "+arm=memory_share"]).mapper  # memory, seen often enough
+    assert (share.support_memory, share.support_memory_share, share.support_memory_frames) == (
+        0.15, 0.34, 2)

@@ -40,6 +40,8 @@ goal_support_px: 3        # "X on Y": goal pixels count only within this many pi
 detected_miss_scale: ${protocol.detected_miss_scale}  # (0, 1]: the weight of a miss on a voxel that had a goal detection
 support_memory: ${protocol.support_memory}  # m, 0 = off: a goal pixel without a receptacle pixel near it is still supported
                         # by a voxel an earlier frame detected as receptacle within this far below / around its voxel
+support_memory_share: 0.0  # [0, 1): ... in at least this share of the frames that hit it
+support_memory_frames: 1   # ... and in at least this many frames
 unsupported_goal: ${protocol.unsupported_goal}  # checked: a goal pixel without a receptacle pixel near is a surface seen without
                         # the goal; ignore: no evidence this frame (the frame missed the receptacle, not the goal)
 likelihood:

@@ -78,6 +78,11 @@ class Voxel3DMapper(MapViews):
             lies at most this far below its hit voxel and this far around it: a receptacle's
             label flickers between frames (the detector's persistent confusion), the surface it
             was seen as stays where it is.
+        support_memory_share: in [0, 1): a voxel supports from memory only when at least this
+            share of the frames that hit it detected it as receptacle (0: any one frame), so a
+            single frame's mislabel of another surface supports nothing.
+        support_memory_frames: the frames (at least 1) that must have detected a voxel as
+            receptacle before it supports from memory.
     """
 
     def __init__(
@@ -111,6 +116,8 @@ class Voxel3DMapper(MapViews):
         unsupported_goal: str,
         detected_miss_scale: float,
         support_memory: float,
+        support_memory_share: float,
+        support_memory_frames: int,
     ):
         k = "mapper."
         check_range(k + "voxel_size", voxel_size, 0.005, 1.0)
@@ -187,6 +194,10 @@ class Voxel3DMapper(MapViews):
         self.detected_miss_scale = float(detected_miss_scale)
         check_range(k + "support_memory", support_memory, 0, 1)
         self.support_memory = float(support_memory)
+        check_range(k + "support_memory_share", support_memory_share, 0, 1, hi_open=True)
+        self.support_memory_share = float(support_memory_share)
+        check_range(k + "support_memory_frames", support_memory_frames, 1, 255)
+        self.support_memory_frames = int(support_memory_frames)
         self.dl_max = float(logit(p_max)) - self.l0
         self.dl_cap = float(logit(min(no_goal_cap, 1 - 1e-12))) - self.l0
         self.goal_evidence = float(goal_evidence)
@@ -233,10 +244,12 @@ class Voxel3DMapper(MapViews):
         self._goal_seen = (np.zeros(self.nz * self.ny * self.nx, np.bool_)
                            if self.checked_rule == "seen_close" or self.detected_miss_scale < 1
                            else None)
-        # support_memory > 0: the voxels a frame has detected as receptacle, and the offsets of
-        # the neighbourhood (r voxels around, r below) a goal voxel looks for one in
+        # support_memory > 0: per voxel, the frames that detected it as receptacle and the frames
+        # that hit it (saturating counts), and the offsets of the neighbourhood (r voxels
+        # around, r below) a goal voxel looks for a remembered receptacle in
         n = self.nz * self.ny * self.nx
-        self._recp_seen = np.zeros(n, np.bool_) if self.support_memory > 0 else None
+        self._recp_seen = np.zeros(n, np.uint8) if self.support_memory > 0 else None
+        self._hits_seen = np.zeros(n, np.uint8) if self.support_memory > 0 else None
         if self.support_memory > 0:
             r = max(1, int(round(self.support_memory / vs)))
             dz, dy, dx = np.meshgrid(np.arange(-r, 1), np.arange(-r, r + 1), np.arange(-r, r + 1),
@@ -375,7 +388,9 @@ class Voxel3DMapper(MapViews):
         if vox.shape[0] == 0:
             return
         if self._recp_seen is not None:
-            self._recp_seen[vox[sr >= self.goal_evidence]] = True
+            self._hits_seen[vox] = np.minimum(self._hits_seen[vox], 254) + 1
+            lab = vox[sr >= self.goal_evidence]
+            self._recp_seen[lab] = np.minimum(self._recp_seen[lab], 254) + 1
         like = self.likelihood
         if hasattr(like, "log_ratio"):
             delta = like.log_ratio(sg, sr, dd, self.p0)
@@ -419,8 +434,10 @@ class Voxel3DMapper(MapViews):
             dp[held] = np.minimum(dp[held], np.float32(0.0))
 
     def _remembered_support(self, unsupported: np.ndarray, s_goal: np.ndarray) -> np.ndarray:
-        """``unsupported`` less the goal pixels whose hit voxel has a voxel an earlier frame
-        detected as receptacle in its neighbourhood (``support_memory``)."""
+        """``unsupported`` less the goal pixels whose hit voxel has a voxel earlier frames
+        detected as receptacle (in ``support_memory_frames`` frames at least and at least
+        ``support_memory_share`` of the frames that hit it) in its neighbourhood
+        (``support_memory``)."""
         pix = np.flatnonzero(unsupported.reshape(-1) & (s_goal.reshape(-1) >= self.goal_evidence))
         if pix.size == 0:
             return unsupported
@@ -434,7 +451,11 @@ class Voxel3DMapper(MapViews):
         nb = zyx[:, None, :] + self._memory_offsets[None, :, :]  # (voxels, offsets, 3)
         inside = ((nb >= 0) & (nb < np.array([self.nz, ny, nx]))).all(-1)
         flat = (nb[..., 0] * ny + nb[..., 1]) * nx + nb[..., 2]
-        held = (self._recp_seen[np.where(inside, flat, 0)] & inside).any(1)
+        flat = np.where(inside, flat, 0)
+        lab = self._recp_seen[flat].astype(np.float32)
+        held = ((lab >= self.support_memory_frames)
+                & (lab >= self.support_memory_share * self._hits_seen[flat]) & inside)
+        held = held.any(1)
         out = unsupported.reshape(-1).copy()
         out[pix[np.flatnonzero(ok)[held[inv]]]] = False
         return out.reshape(unsupported.shape)
