@@ -263,17 +263,31 @@ def test_goal_detection_raises_and_negative_evidence_lowers():
     assert p > 0.5 and 1.0 <= xyz[0] <= 2.0 and xyz[2] < 0.8
 
 
+def _goal_on_table():
+    """A frame of the table scene and a goal's pixels on it: (pose, obs, table mask, goal mask)
+    (the goal a 7-pixel-wide band of the table's pixels, mid-image)."""
+    pose = Pose(0.2, 0.0, 0.0)
+    obs = _table_scene().render(pose, CAM)
+    on_table = obs.instance_ids == 10
+    cols = np.arange(obs.depth.shape[1])
+    goal_px = on_table & (np.abs(cols - obs.depth.shape[1] // 2) <= 3)[None, :]
+    return pose, obs, on_table, goal_px
+
+
+def _step_on(m: Voxel3DMapper, obs, det: Detection, px: np.ndarray) -> np.ndarray:
+    """The change of relative log-odds ``m.update(obs, det)`` makes on the voxels ``px`` hit."""
+    before = m.log_odds_prob_relative.copy()
+    m.update(obs, det)
+    hit = np.unique(m._hit_vox[px.reshape(-1)])
+    return (m.log_odds_prob_relative - before).reshape(-1)[hit[hit >= 0]]
+
+
 def test_a_goal_seen_while_the_receptacle_is_missed_is_no_evidence_under_ignore():
     """"X on Y" with a frame that missed the receptacle: the goal pixels lack support.
     ``unsupported_goal=checked`` counts them as a surface seen without the goal (lowered);
     ``ignore`` leaves the voxels they hit unchanged that frame, while the rest of the surface is
     still checked; a supported detection raises the voxels under both."""
-    scene = _table_scene()
-    pose = Pose(0.2, 0.0, 0.0)
-    obs = scene.render(pose, CAM)
-    on_table = obs.instance_ids == 10
-    cols = np.arange(obs.depth.shape[1])
-    goal_px = on_table & (np.abs(cols - obs.depth.shape[1] // 2) <= 3)[None, :]
+    pose, obs, on_table, goal_px = _goal_on_table()
     assert goal_px.sum() > 10
     missed = Detection(goal_px.astype(np.float32) * 0.9, np.zeros_like(obs.depth))
     both = Detection(goal_px.astype(np.float32) * 0.9, on_table.astype(np.float32))
@@ -300,12 +314,7 @@ def test_support_memory_lets_a_receptacle_seen_in_an_earlier_frame_support_the_g
     """A goal detection in a frame whose detector missed the receptacle is evidence under
     ``support_memory`` when an earlier frame detected the surface under it, and is no evidence
     without that memory or without the earlier frame (``unsupported_goal=ignore``)."""
-    scene = _table_scene()
-    pose = Pose(0.2, 0.0, 0.0)
-    obs = scene.render(pose, CAM)
-    on_table = obs.instance_ids == 10
-    cols = np.arange(obs.depth.shape[1])
-    goal_px = on_table & (np.abs(cols - obs.depth.shape[1] // 2) <= 3)[None, :]
+    pose, obs, on_table, goal_px = _goal_on_table()
     table_only = Detection(np.zeros_like(obs.depth), on_table.astype(np.float32))
     missed = Detection(goal_px.astype(np.float32) * 0.9, np.zeros_like(obs.depth))
     step = {}
@@ -314,12 +323,8 @@ def test_support_memory_lets_a_receptacle_seen_in_an_earlier_frame_support_the_g
         m.reset(pose, CAM, None)
         if earlier:
             m.update(obs, table_only)
-        before = m.log_odds_prob_relative.copy()
-        m.update(obs, missed)
-        hit = np.unique(m._hit_vox[goal_px.reshape(-1)])
-        hit = hit[hit >= 0]
-        assert hit.size > 5
-        step[memory, earlier] = (m.log_odds_prob_relative - before).reshape(-1)[hit]
+        step[memory, earlier] = _step_on(m, obs, missed, goal_px)
+        assert step[memory, earlier].size > 5
     assert (step[0.0, True] == 0).all()  # no memory: the frame is no evidence
     assert (step[0.15, True] > 0).all()  # remembered support: a goal detection raises them
     assert (step[0.15, False] == 0).all()  # nothing remembered: no evidence
@@ -332,12 +337,7 @@ def test_support_memory_frames_and_share_need_the_receptacle_seen_often_enough()
     """A surface detected as receptacle in one frame of many (a mislabel) supports nothing
     under ``support_memory_frames=2`` / ``support_memory_share``; one detected in most of the
     frames that hit it does."""
-    scene = _table_scene()
-    pose = Pose(0.2, 0.0, 0.0)
-    obs = scene.render(pose, CAM)
-    on_table = obs.instance_ids == 10
-    cols = np.arange(obs.depth.shape[1])
-    goal_px = on_table & (np.abs(cols - obs.depth.shape[1] // 2) <= 3)[None, :]
+    pose, obs, on_table, goal_px = _goal_on_table()
     table = Detection(np.zeros_like(obs.depth), on_table.astype(np.float32))
     nothing = Detection(np.zeros_like(obs.depth), np.zeros_like(obs.depth))
     missed = Detection(goal_px.astype(np.float32) * 0.9, np.zeros_like(obs.depth))
@@ -347,10 +347,7 @@ def test_support_memory_frames_and_share_need_the_receptacle_seen_often_enough()
         m.reset(pose, CAM, None)
         for det in frames:
             m.update(obs, det)
-        before = m.log_odds_prob_relative.copy()
-        m.update(obs, missed)
-        hit = np.unique(m._hit_vox[goal_px.reshape(-1)])
-        step = (m.log_odds_prob_relative - before).reshape(-1)[hit[hit >= 0]]
+        step = _step_on(m, obs, missed, goal_px)
         assert step.size > 5 and ((step > 0).all() or (step == 0).all())
         return bool((step > 0).all())
 
