@@ -74,6 +74,7 @@ NEUTRAL_KEYS = {
     "mapper.support_memory": 0.0,
     "mapper.support_memory_share": 0.0,
     "mapper.support_memory_frames": 1,
+    "mapper.far_checks": None,
     "agent.spent_gain": None,
     "agent.spent_radius": 0.75,
     "planner.fine_clearance": False,

@@ -126,6 +126,41 @@ def test_seen_close_checks_a_surface_seen_only_from_mid_range():
     assert (_table_top(m)[0][raised] > m.l0).mean() > 0.5
 
 
+def test_far_checks_check_a_surface_after_that_many_raising_looks_and_a_detection_protects_it():
+    """mapper.far_checks (no_far_raise): a table top seen only from 1.5-2.3 m is raised by every
+    look and never checked (the trap of a shelf level that the level above hides from close);
+    with far_checks=3 the first two looks raise it as before, the third checks it (at most the
+    prior) and later looks no longer raise it. A voxel that had a goal detection is never
+    far-checked. far_checks needs checked_for_good and no_far_raise."""
+    scene = BoxScene().add((1.0, -0.5, 0.0), (2.0, 0.5, 0.75), 10)
+    mid = Pose(-0.3, 0.0, 0.0)
+    delta = math.log(0.05 / 0.95)  # the scorer's promising threshold
+    m = make("mapper", extent_x=8.0, extent_y=8.0, checked_for_good=2.5,
+             checked_rule="no_far_raise", far_checks=3)
+    m.reset(mid, CAM, None)
+    _look(m, scene, mid, 2)
+    top, occ = _table_top(m)
+    assert occ.sum() > 50 and (top[occ] > delta).mean() > 0.5  # two raising looks: promising
+    _look(m, scene, mid, 1)
+    top, occ = _table_top(m)
+    assert (top[occ] > delta).mean() < 0.05  # the third: checked
+    _look(m, scene, mid, 3)
+    after, occ2 = _table_top(m)
+    assert (after[occ2 & occ] <= m.l0 + 1e-6).all()  # stays checked
+    # the same looks with a goal detection first: those voxels follow the likelihood
+    m = make("mapper", extent_x=8.0, extent_y=8.0, checked_for_good=2.5,
+             checked_rule="no_far_raise", far_checks=3)
+    m.reset(mid, CAM, None)
+    _look(m, scene, mid, 1, goal=True)
+    _look(m, scene, mid, 5)
+    top, occ = _table_top(m)
+    assert (top[occ] > delta).mean() > 0.5
+    for bad in ({"far_checks": 0}, {"far_checks": 3, "checked_for_good": None},
+                {"far_checks": 3, "checked_for_good": 2.5, "checked_rule": "floor"}):
+        with pytest.raises(ConfigError, match="far_checks"):
+            make("mapper", **bad)
+
+
 # -- scorer.elevation_deg -----------------------------------------------------------------------
 def test_camera_elevations_count_fewer_voxels_and_bad_ranges_are_refused():
     from polo.scoring.rayset import make_rayset

@@ -42,6 +42,8 @@ support_memory: ${protocol.support_memory}  # m, 0 = off: a goal pixel without a
                         # by a voxel an earlier frame detected as receptacle within this far below / around its voxel
 support_memory_share: 0.0  # [0, 1): ... in at least this share of the frames that hit it
 support_memory_frames: 1   # ... and in at least this many frames
+far_checks: null          # checked_rule no_far_raise: this many raising looks from within checked_for_good (1.4-2.5 m)
+                          # without a goal detection check a voxel too (at most the prior; null = off, only a lowering look checks)
 unsupported_goal: ${protocol.unsupported_goal}  # checked: a goal pixel without a receptacle pixel near is a surface seen without
                         # the goal; ignore: no evidence this frame (the frame missed the receptacle, not the goal)
 likelihood:

@@ -83,6 +83,12 @@ class Voxel3DMapper(MapViews):
             single frame's mislabel of another surface supports nothing.
         support_memory_frames: the frames (at least 1) that must have detected a voxel as
             receptacle before it supports from memory.
+        far_checks: under ``checked_rule="no_far_raise"``, the raising looks (hits from within
+            ``checked_for_good`` without a goal detection that the likelihood's far weight turns
+            into a raise, 1.4-2.5 m) after which a voxel that never had a goal detection is
+            checked as a lowering look would check it, and drops to at most the prior (None:
+            only a lowering look checks; the low levels of a shelf, which from close the level
+            above hides, were raised by every look from where they are visible, for good).
     """
 
     def __init__(
@@ -118,6 +124,7 @@ class Voxel3DMapper(MapViews):
         support_memory: float,
         support_memory_share: float,
         support_memory_frames: int,
+        far_checks: int | None,
     ):
         k = "mapper."
         check_range(k + "voxel_size", voxel_size, 0.005, 1.0)
@@ -198,6 +205,17 @@ class Voxel3DMapper(MapViews):
         self.support_memory_share = float(support_memory_share)
         check_range(k + "support_memory_frames", support_memory_frames, 1, 255)
         self.support_memory_frames = int(support_memory_frames)
+        # checked_rule "no_far_raise": a voxel that never had a goal detection and was hit by this
+        # many frames from within checked_for_good that raised it without a goal detection (looks
+        # from 1.4-2.5 m, where the likelihood's far weight wins) is checked too: its p drops to
+        # at most the prior and far views no longer raise it (None: only a lowering frame checks)
+        if far_checks is not None:
+            check_range(k + "far_checks", far_checks, 1, 255)
+            if checked_for_good is None or checked_rule != "no_far_raise":
+                raise ConfigError(k + "far_checks", "needs mapper.checked_for_good set and "
+                                  f"mapper.checked_rule=no_far_raise (got {checked_for_good}, "
+                                  f"{checked_rule!r})")
+        self.far_checks = None if far_checks is None else int(far_checks)
         self.dl_max = float(logit(p_max)) - self.l0
         self.dl_cap = float(logit(min(no_goal_cap, 1 - 1e-12))) - self.l0
         self.goal_evidence = float(goal_evidence)
@@ -243,7 +261,10 @@ class Voxel3DMapper(MapViews):
         # (and for detected_miss_scale < 1: the voxels whose misses weigh less)
         self._goal_seen = (np.zeros(self.nz * self.ny * self.nx, np.bool_)
                            if self.checked_rule == "seen_close" or self.detected_miss_scale < 1
-                           else None)
+                           or self.far_checks is not None else None)
+        # far_checks: per voxel, the raising looks from within checked_for_good (saturating count)
+        self._far_looks = (np.zeros(self.nz * self.ny * self.nx, np.uint8)
+                           if self.far_checks is not None else None)
         # support_memory > 0: per voxel, the frames that detected it as receptacle and the frames
         # that hit it (saturating counts), and the offsets of the neighbourhood (r voxels
         # around, r below) a goal voxel looks for a remembered receptacle in
@@ -405,6 +426,8 @@ class Voxel3DMapper(MapViews):
             held = self._checked[vox]
             delta = np.where(held & (delta > 0), 0.0, delta)
             self._checked[vox[no_goal & (delta < 0) & (dd <= self.checked_for_good)]] = True
+            if self._far_looks is not None:
+                self._far_look(vox, no_goal, delta, dd)
         elif self.checked_for_good is not None and self.checked_rule == "seen_close":
             self._checked[vox[~no_goal]] = False
             close = no_goal & (dd <= self.checked_for_good)
@@ -459,6 +482,24 @@ class Voxel3DMapper(MapViews):
         out = unsupported.reshape(-1).copy()
         out[pix[np.flatnonzero(ok)[held[inv]]]] = False
         return out.reshape(unsupported.shape)
+
+    def _far_look(self, vox: np.ndarray, no_goal: np.ndarray, delta: np.ndarray,
+                  dist: np.ndarray) -> None:
+        """``far_checks``: count this frame's raising looks from within ``checked_for_good`` at
+        voxels without a goal detection (a detection resets the count); a voxel that reaches
+        ``far_checks`` is checked and drops to at most the prior (``delta`` is zeroed there, so
+        this frame raises it no more)."""
+        self._far_looks[vox[~no_goal]] = 0
+        far = no_goal & (delta > 0) & (dist <= self.checked_for_good) & ~self._goal_seen[vox]
+        seen = vox[far]
+        self._far_looks[seen] = np.minimum(self._far_looks[seen], 254) + 1
+        done = far & (self._far_looks[vox] >= self.far_checks)
+        if done.any():
+            hit = vox[done]
+            self._checked[hit] = True
+            flat = self._dprob.reshape(-1)
+            flat[hit] = np.minimum(flat[hit], 0.0)
+            delta[done] = 0.0
 
     def _keep_checked(self, vox: np.ndarray, dist: np.ndarray, no_goal: np.ndarray) -> None:
         """``checked_for_good``: flag the voxels hit from within the distance without a goal
