@@ -7,7 +7,9 @@ One grid, centred on the start pose and axis-aligned with the world, indexed ``[
 * object probability M^p in log-odds, the paper's equation (2)
   ``l_t(v) = l_{t-1}(v) + logit(p(v|o_t)) - logit(p0)``, clamped, applied only to voxels hit in
   the frame; ``p(v|o_t)`` comes from the ``likelihood`` node. Known-free voxels report p = 0 and
-  unobserved voxels the prior p0.
+  unobserved voxels the prior p0. The rules beyond eq. (2) (remembered support, far checks, the
+  permanent check) are :class:`polo.mapping.evidence_rules.EvidenceRules`; the map's read-only
+  views (2D maps, goal argmax) :class:`polo.mapping.map_views.MapViews`.
 
 Storage: ``float32`` occupancy log-odds (0 = prior 0.5) and ``float32`` probability log-odds
 *relative to the prior* (0 = p0), so a reset is two lazily zeroed allocations. Derived 2D views
@@ -25,13 +27,14 @@ from scipy import ndimage
 from polo.errors import ConfigError, check_choice, check_range
 from polo.geometry import camera_position, camera_rotation, pixel_rays_camera
 from polo.mapping import _kernels as K
+from polo.mapping.evidence_rules import EvidenceRules
 from polo.mapping.grid3d import BYTES_PER_COLUMN, BYTES_PER_VOXEL, Grid3DSpec, physical_memory
 from polo.mapping.likelihood import logit
 from polo.mapping.map_views import MapViews
 from polo.types import CameraSpec, Detection, Observation, Pose, Task
 
 
-class Voxel3DMapper(MapViews):
+class Voxel3DMapper(EvidenceRules, MapViews):
     """3D occupancy + object-probability voxel maps; implements ``types.Mapper``/``MapView``.
 
     Args:
@@ -455,58 +458,3 @@ class Voxel3DMapper(MapViews):
             held = vox[self._checked[vox]]  # checked: at most the prior (not promising)
             dp = self._dprob.reshape(-1)
             dp[held] = np.minimum(dp[held], np.float32(0.0))
-
-    def _remembered_support(self, unsupported: np.ndarray, s_goal: np.ndarray) -> np.ndarray:
-        """``unsupported`` less the goal pixels whose hit voxel has a voxel earlier frames
-        detected as receptacle (in ``support_memory_frames`` frames at least and at least
-        ``support_memory_share`` of the frames that hit it) in its neighbourhood
-        (``support_memory``)."""
-        pix = np.flatnonzero(unsupported.reshape(-1) & (s_goal.reshape(-1) >= self.goal_evidence))
-        if pix.size == 0:
-            return unsupported
-        hv = self._hit_vox[pix]
-        ok = hv >= 0
-        if not ok.any():
-            return unsupported
-        uv, inv = np.unique(hv[ok], return_inverse=True)
-        ny, nx = self.ny, self.nx
-        zyx = np.stack([uv // (ny * nx), (uv // nx) % ny, uv % nx], 1)
-        nb = zyx[:, None, :] + self._memory_offsets[None, :, :]  # (voxels, offsets, 3)
-        inside = ((nb >= 0) & (nb < np.array([self.nz, ny, nx]))).all(-1)
-        flat = (nb[..., 0] * ny + nb[..., 1]) * nx + nb[..., 2]
-        flat = np.where(inside, flat, 0)
-        lab = self._recp_seen[flat].astype(np.float32)
-        held = ((lab >= self.support_memory_frames)
-                & (lab >= self.support_memory_share * self._hits_seen[flat]) & inside)
-        held = held.any(1)
-        out = unsupported.reshape(-1).copy()
-        out[pix[np.flatnonzero(ok)[held[inv]]]] = False
-        return out.reshape(unsupported.shape)
-
-    def _far_look(self, vox: np.ndarray, no_goal: np.ndarray, delta: np.ndarray,
-                  dist: np.ndarray) -> None:
-        """``far_checks``: count this frame's raising looks from within ``checked_for_good`` at
-        voxels without a goal detection (a detection resets the count); a voxel that reaches
-        ``far_checks`` is checked and drops to at most the prior (``delta`` is zeroed there, so
-        this frame raises it no more)."""
-        self._far_looks[vox[~no_goal]] = 0
-        far = no_goal & (delta > 0) & (dist <= self.checked_for_good) & ~self._goal_seen[vox]
-        seen = vox[far]
-        self._far_looks[seen] = np.minimum(self._far_looks[seen], 254) + 1
-        done = far & (self._far_looks[vox] >= self.far_checks)
-        if done.any():
-            hit = vox[done]
-            self._checked[hit] = True
-            flat = self._dprob.reshape(-1)
-            flat[hit] = np.minimum(flat[hit], 0.0)
-            delta[done] = 0.0
-
-    def _keep_checked(self, vox: np.ndarray, dist: np.ndarray, no_goal: np.ndarray) -> None:
-        """``checked_for_good``: flag the voxels hit from within the distance without a goal
-        detection, un-flag those with one, and hold every flagged voxel hit this frame at p_min."""
-        close = no_goal & (dist <= self.checked_for_good)
-        self._checked[vox[close]] = True
-        self._checked[vox[~no_goal]] = False
-        held = vox[self._checked[vox]]
-        self._dprob.reshape(-1)[held] = np.float32(self.dl_min)
-
