@@ -8,6 +8,11 @@ from __future__ import annotations
 import numpy as np
 
 
+def bump(counts: np.ndarray, idx: np.ndarray) -> None:
+    """Add one to the saturating uint8 ``counts`` at the (unique) flat indices ``idx``."""
+    counts[idx] = np.minimum(counts[idx], 254) + 1
+
+
 class EvidenceRules:
     """Per-frame helpers of :meth:`Voxel3DMapper.update`; they read and write its arrays."""
 
@@ -46,15 +51,18 @@ class EvidenceRules:
         this frame raises it no more)."""
         self._far_looks[vox[~no_goal]] = 0
         far = no_goal & (delta > 0) & (dist <= self.checked_for_good) & ~self._goal_seen[vox]
-        seen = vox[far]
-        self._far_looks[seen] = np.minimum(self._far_looks[seen], 254) + 1
+        bump(self._far_looks, vox[far])
         done = far & (self._far_looks[vox] >= self.far_checks)
         if done.any():
             hit = vox[done]
             self._checked[hit] = True
-            flat = self._dprob.reshape(-1)
-            flat[hit] = np.minimum(flat[hit], 0.0)
+            self._at_most_prior(hit)
             delta[done] = 0.0
+
+    def _at_most_prior(self, vox: np.ndarray) -> None:
+        """Lower the voxels ``vox`` to the prior where they are above it (a checked surface)."""
+        dp = self._dprob.reshape(-1)
+        dp[vox] = np.minimum(dp[vox], np.float32(0.0))
 
     def _keep_checked(self, vox: np.ndarray, dist: np.ndarray, no_goal: np.ndarray) -> None:
         """``checked_for_good``: flag the voxels hit from within the distance without a goal

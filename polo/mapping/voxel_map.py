@@ -27,7 +27,7 @@ from scipy import ndimage
 from polo.errors import ConfigError, check_choice, check_range
 from polo.geometry import camera_position, camera_rotation, pixel_rays_camera
 from polo.mapping import _kernels as K
-from polo.mapping.evidence_rules import EvidenceRules
+from polo.mapping.evidence_rules import EvidenceRules, bump
 from polo.mapping.grid3d import BYTES_PER_COLUMN, BYTES_PER_VOXEL, Grid3DSpec, physical_memory
 from polo.mapping.likelihood import logit
 from polo.mapping.map_views import MapViews
@@ -412,9 +412,8 @@ class Voxel3DMapper(EvidenceRules, MapViews):
         if vox.shape[0] == 0:
             return
         if self._recp_seen is not None:
-            self._hits_seen[vox] = np.minimum(self._hits_seen[vox], 254) + 1
-            lab = vox[sr >= self.goal_evidence]
-            self._recp_seen[lab] = np.minimum(self._recp_seen[lab], 254) + 1
+            bump(self._hits_seen, vox)
+            bump(self._recp_seen, vox[sr >= self.goal_evidence])
         like = self.likelihood
         if hasattr(like, "log_ratio"):
             delta = like.log_ratio(sg, sr, dd, self.p0)
@@ -455,6 +454,4 @@ class Voxel3DMapper(EvidenceRules, MapViews):
         if self.checked_for_good is not None and self.checked_rule == "floor":
             self._keep_checked(vox, dd, no_goal)
         elif self.checked_for_good is not None and self.checked_rule == "seen_close":
-            held = vox[self._checked[vox]]  # checked: at most the prior (not promising)
-            dp = self._dprob.reshape(-1)
-            dp[held] = np.minimum(dp[held], np.float32(0.0))
+            self._at_most_prior(vox[self._checked[vox]])  # checked: not promising
